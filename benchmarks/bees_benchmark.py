@@ -1,0 +1,411 @@
+"""Benchmark of ``bees`` against other optimizers at equal evaluation budgets.
+
+Compares, over several seeds and at the same evaluation budget per problem:
+
+* ``bees`` with the paper defaults (Pham et al. 2006, Table 1, plus the shrink/stlim
+  defaults) and with the best settings found by ``--sweep``,
+* ``scipy.optimize.differential_evolution`` (``polish=False``, ``tol=0``: all of the budget
+  goes to DE itself),
+* CMA-ES (``cma`` package, sigma0 = 0.3 * range, started uniformly at random in the box),
+* uniform random search,
+* the PyPI package ``bees-algorithm`` (GPL; only imported here, inside a function) with the
+  Table 1 colony mapped onto its parameters and with its own defaults.
+
+Every objective is wrapped in a counter that sees every evaluation, so "evaluations to
+1e-3" (the first evaluation whose value is within 1e-3 of the optimum) and the budget cut
+are measured identically for all optimizers. Also measured: optimizer overhead per
+evaluation on a trivial vectorized objective, ``bees`` next to ``bees-algorithm``.
+
+Usage::
+
+    python benchmarks/bees_benchmark.py              # full run, 10 seeds
+    python benchmarks/bees_benchmark.py --quick      # small budgets, 3 seeds
+    python benchmarks/bees_benchmark.py --seeds 20 --jobs 2
+    python benchmarks/bees_benchmark.py --sweep      # shrink x stlim sweep (defaults' evidence)
+
+Requirements: ``pip install -r benchmarks/requirements-bees.txt``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import bees  # noqa: E402
+from bees.problems import PROBLEMS, Problem  # noqa: E402
+
+TOL = 1e-3
+
+PAPER = {"n": 10, "m": 7, "e": 4, "nep": 5, "nsp": 3, "ngh": 0.1}
+"""Pham et al. (2006), Table 1; shrink/stlim take the bees defaults."""
+
+TUNED = {"n": 10, "m": 7, "e": 4, "nep": 5, "nsp": 3, "ngh": 0.1}
+"""Best single setting found with ``--sweep`` / ``--colony-sweep`` (see benchmarks/README.md)."""
+
+
+class BudgetExhausted(Exception):
+    """Raised by :class:`Counter` when an optimizer asks for more than the budget."""
+
+
+class Counter:
+    """Vectorized objective wrapper: counts evaluations, cuts at the budget, tracks the best."""
+
+    def __init__(self, problem: Problem, budget: int) -> None:
+        self.problem = problem
+        self.budget = budget
+        self.nfev = 0
+        self.best = np.inf
+        self.hit: int | None = None
+
+    def __call__(self, x: Any) -> np.ndarray:
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        room = self.budget - self.nfev
+        if room <= 0:
+            raise BudgetExhausted
+        cut = x.shape[0] > room
+        if cut:
+            x = x[:room]
+        f = np.asarray(self.problem.fun(x), dtype=float)
+        f = np.where(np.isfinite(f), f, np.inf)
+        running = np.minimum.accumulate(f)
+        if self.hit is None:
+            idx = np.flatnonzero(running - self.problem.f_opt <= TOL)
+            if idx.size:
+                self.hit = self.nfev + int(idx[0]) + 1
+        self.best = min(self.best, float(running[-1]))
+        self.nfev += x.shape[0]
+        if cut:
+            raise BudgetExhausted
+        return f
+
+
+# ---------------------------------------------------------------------------- optimizers
+
+
+def run_bees(params: dict[str, Any]) -> Callable[[Problem, int, int, Counter], None]:
+    def run(problem: Problem, budget: int, seed: int, counter: Counter) -> None:
+        bees.minimize(counter, problem.bounds, vectorized=True, max_evals=budget, seed=seed, **params)
+
+    return run
+
+
+def run_de(problem: Problem, budget: int, seed: int, counter: Counter) -> None:
+    from scipy.optimize import differential_evolution
+
+    popsize = 15 * problem.dim
+    try:
+        differential_evolution(
+            lambda x: counter(x.T),
+            problem.bounds,
+            maxiter=budget // popsize + 2,
+            tol=0.0,
+            atol=0.0,
+            polish=False,
+            vectorized=True,
+            updating="deferred",
+            rng=np.random.default_rng(seed),
+        )
+    except BudgetExhausted:
+        pass
+
+
+def run_cma(problem: Problem, budget: int, seed: int, counter: Counter) -> None:
+    import cma
+
+    lower, upper = np.array(problem.bounds).T
+    rng = np.random.default_rng(seed)
+    x0 = lower + rng.random(problem.dim) * (upper - lower)
+    opts = {
+        "bounds": [lower.tolist(), upper.tolist()],
+        "seed": seed + 1,
+        "verbose": -9,
+        "maxfevals": budget,
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        es = cma.CMAEvolutionStrategy(x0, 0.3 * float(np.mean(upper - lower)), opts)
+        try:
+            while not es.stop():
+                xs = es.ask()
+                es.tell(xs, counter(np.array(xs)).tolist())
+        except BudgetExhausted:
+            pass
+
+
+def run_random(problem: Problem, budget: int, seed: int, counter: Counter) -> None:
+    lower, upper = np.array(problem.bounds).T
+    rng = np.random.default_rng(seed)
+    while counter.nfev < budget:
+        k = min(1000, budget - counter.nfev)
+        counter(lower + rng.random((k, problem.dim)) * (upper - lower))
+
+
+def _pypi_parameters(paper: bool) -> tuple[Any, float]:
+    from bees_algorithm import BeesParameters
+
+    if not paper:
+        return BeesParameters(), 1.0
+    # Table 1 colony: n - m = 3 extra scouts, m = 7 sites, e = 4 elite, nep = 5, nsp = 3.
+    # bees-algorithm's ngh is a fraction of the full width (+-ngh/2 * range): 0.2 == our 0.1.
+    # Its shrink_factor is the fraction removed: 1 - 0.8 = 0.2 == our default shrink 0.8.
+    params = BeesParameters(
+        n_scouts=3,
+        n_sites=7,
+        n_elite_sites=4,
+        n_foragers_elite=5,
+        n_foragers_site=3,
+        stagnation_limit=bees.DEFAULT_STLIM,
+        shrink_factor=1.0 - bees.DEFAULT_SHRINK,
+    )
+    return params, 0.2
+
+
+def run_pypi(paper: bool) -> Callable[[Problem, int, int, Counter], None]:
+    def run(problem: Problem, budget: int, seed: int, counter: Counter) -> None:
+        from bees_algorithm import BeesAlgorithm, SearchSpace
+
+        params, ngh = _pypi_parameters(paper)
+        lower, upper = np.array(problem.bounds).T
+        space = SearchSpace(lower=lower, upper=upper, initial_ngh=np.full(problem.dim, ngh))
+        try:
+            alg = BeesAlgorithm(
+                counter, space, params, direction="minimize", vectorized=True, seed=seed
+            )
+            while True:
+                alg.step()
+        except BudgetExhausted:
+            pass
+
+    return run
+
+
+def optimizers(with_pypi: bool) -> dict[str, Callable[[Problem, int, int, Counter], None]]:
+    table: dict[str, Callable[[Problem, int, int, Counter], None]] = {
+        "bees (paper defaults)": run_bees(PAPER),
+    }
+    if TUNED != PAPER:
+        table["bees (tuned)"] = run_bees(TUNED)
+    table["scipy DE"] = run_de
+    table["CMA-ES"] = run_cma
+    table["random search"] = run_random
+    if with_pypi:
+        table["bees-algorithm (Table 1)"] = run_pypi(paper=True)
+        table["bees-algorithm (its defaults)"] = run_pypi(paper=False)
+    return table
+
+
+# ---------------------------------------------------------------------------- running
+
+
+def budget_for(problem: Problem, quick: bool) -> int:
+    """Evaluation budget of a problem: 10 000 (2-D, Sphere-6) or 100 000 (10-D)."""
+    base = 10_000 if problem.dim <= 6 else 100_000
+    return base // 5 if quick else base
+
+
+@dataclass
+class Cell:
+    success: int
+    runs: int
+    evals_to_tol: float
+    median_error: float
+
+
+def _one(job: tuple[str, str, int, int, bool]) -> tuple[str, str, int, float, int | None]:
+    opt_name, prob_name, budget, seed, with_pypi = job
+    problem = PROBLEMS[prob_name]
+    counter = Counter(problem, budget)
+    optimizers(with_pypi)[opt_name](problem, budget, seed, counter)
+    assert counter.nfev <= budget
+    return opt_name, prob_name, seed, counter.best - problem.f_opt, counter.hit
+
+
+def _summarise(rows: list[tuple[float, int | None]]) -> Cell:
+    errors = np.array([r[0] for r in rows])
+    hits = [r[1] for r in rows if r[1] is not None]
+    return Cell(
+        success=len(hits),
+        runs=len(rows),
+        evals_to_tol=float(np.median(hits)) if hits else float("nan"),
+        median_error=float(np.median(errors)),
+    )
+
+
+def compare(seeds: int, quick: bool, jobs: int, with_pypi: bool) -> dict[tuple[str, str], Cell]:
+    names = list(optimizers(with_pypi))
+    work = [
+        (o, p, budget_for(PROBLEMS[p], quick), s, with_pypi)
+        for o in names
+        for p in PROBLEMS
+        for s in range(seeds)
+    ]
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            results = list(pool.map(_one, work, chunksize=4))
+    else:
+        results = [_one(w) for w in work]
+    cells: dict[tuple[str, str], list[tuple[float, int | None]]] = {}
+    for o, p, _, err, hit in results:
+        cells.setdefault((o, p), []).append((err, hit))
+    return {k: _summarise(v) for k, v in cells.items()}
+
+
+def print_table(cells: dict[tuple[str, str], Cell], quick: bool) -> None:
+    names = list(dict.fromkeys(o for o, _ in cells))
+    print("| problem (budget) | optimizer | success | median evals to 1e-3 | median f - f* |")
+    print("|---|---|---|---|---|")
+    for p, problem in PROBLEMS.items():
+        for o in names:
+            c = cells[(o, p)]
+            evals = "—" if np.isnan(c.evals_to_tol) else f"{c.evals_to_tol:.0f}"
+            print(
+                f"| {p} ({budget_for(problem, quick)}) | {o} | {c.success}/{c.runs} | "
+                f"{evals} | {c.median_error:.3g} |"
+            )
+
+
+def overhead(evals: int, with_pypi: bool, repeats: int = 3) -> None:
+    """Time per evaluation on ``f = sum(x)`` (vectorized, d = 2 and 10), Table 1 colony."""
+    print(f"\nOverhead per evaluation, f(X) = X.sum(axis=1), vectorized, {evals} evaluations, "
+          f"Table 1 colony (32 evaluations per cycle), best of {repeats}:")
+    print("| d | bees (µs/eval) | bees-algorithm (µs/eval) | ratio |")
+    print("|---|---|---|---|")
+
+    def trivial(x: np.ndarray) -> np.ndarray:
+        return x.sum(axis=1)
+
+    for d in (2, 10):
+        bounds = [(-5.0, 5.0)] * d
+        ours = []
+        for r in range(repeats):
+            t = time.perf_counter()
+            res = bees.minimize(trivial, bounds, vectorized=True, max_evals=evals, seed=r)
+            ours.append((time.perf_counter() - t) / res.nfev * 1e6)
+        theirs = [float("nan")]
+        if with_pypi:
+            from bees_algorithm import BeesAlgorithm, SearchSpace
+
+            params, ngh = _pypi_parameters(paper=True)
+            space = SearchSpace(lower=[-5.0] * d, upper=[5.0] * d, initial_ngh=[ngh] * d)
+            iters = (evals - 32) // 32
+            theirs = []
+            for r in range(repeats):
+                t = time.perf_counter()
+                alg = BeesAlgorithm(
+                    trivial, space, params, direction="minimize", vectorized=True, seed=r
+                )
+                alg.optimize(max_iterations=iters)
+                theirs.append((time.perf_counter() - t) / (32 * (iters + 1)) * 1e6)
+        a, b = min(ours), min(theirs)
+        print(f"| {d} | {a:.2f} | {b:.2f} | {b / a:.1f}x faster |")
+
+
+# ---------------------------------------------------------------------------- sweeps
+
+
+def _sweep_one(job: tuple[dict[str, Any], str, int, int]) -> tuple[str, str, float, int | None]:
+    params, prob_name, budget, seed = job
+    problem = PROBLEMS[prob_name]
+    counter = Counter(problem, budget)
+    run_bees(params)(problem, budget, seed, counter)
+    return repr(params), prob_name, counter.best - problem.f_opt, counter.hit
+
+
+def sweep(configs: list[dict[str, Any]], seeds: int, quick: bool, jobs: int) -> None:
+    """Success count and median evaluations to 1e-3 per config and problem."""
+    work = [
+        (c, p, budget_for(PROBLEMS[p], quick), s)
+        for c in configs
+        for p in PROBLEMS
+        for s in range(seeds)
+    ]
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            results = list(pool.map(_sweep_one, work, chunksize=4))
+    else:
+        results = [_sweep_one(w) for w in work]
+    cells: dict[tuple[str, str], list[tuple[float, int | None]]] = {}
+    for c, p, err, hit in results:
+        cells.setdefault((c, p), []).append((err, hit))
+    short = [p.split("-")[0][:6] + ("-" + p.split("-")[1] if "-" in p else "") for p in PROBLEMS]
+    print("| setting | " + " | ".join(short) + " | total successes | sum of median evals |")
+    print("|---|" + "---|" * len(PROBLEMS) + "---|---|")
+    for c in configs:
+        key = repr(c)
+        parts, total, evals = [], 0, 0.0
+        for p in PROBLEMS:
+            s = _summarise(cells[(key, p)])
+            total += s.success
+            med = s.evals_to_tol if s.success else budget_for(PROBLEMS[p], quick)
+            evals += med
+            parts.append(f"{s.success} ({'—' if not s.success else f'{s.evals_to_tol:.0f}'})")
+        label = ", ".join(f"{k}={v}" for k, v in c.items())
+        print(f"| {label} | " + " | ".join(parts) + f" | {total} | {evals:.0f} |")
+
+
+def shrink_stlim_configs() -> list[dict[str, Any]]:
+    configs: list[dict[str, Any]] = []
+    for shrink in (1.0, 0.95, 0.9, 0.8, 0.7, 0.6, 0.5):
+        for stlim in (None, 3, 5, 10, 20, 50):
+            configs.append({**PAPER, "shrink": shrink, "stlim": stlim})
+    return configs
+
+
+def colony_configs() -> list[dict[str, Any]]:
+    return [
+        {**PAPER},
+        {**PAPER, "ngh": 0.05},
+        {**PAPER, "ngh": 0.2},
+        {"n": 20, "m": 10, "e": 3, "nep": 10, "nsp": 4, "ngh": 0.1},
+        {"n": 13, "m": 10, "e": 2, "nep": 10, "nsp": 5, "ngh": 0.1},
+        {"n": 10, "m": 5, "e": 1, "nep": 15, "nsp": 10, "ngh": 0.1},
+        {"n": 10, "m": 5, "e": 2, "nep": 10, "nsp": 5, "ngh": 0.2},
+        {"n": 8, "m": 5, "e": 2, "nep": 10, "nsp": 3, "ngh": 0.1},
+    ]
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="budgets / 5, 3 seeds (default)")
+    parser.add_argument("--seeds", type=int, default=None, help="number of seeds (default 10)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
+    parser.add_argument("--no-pypi", action="store_true", help="skip bees-algorithm")
+    parser.add_argument("--sweep", action="store_true", help="shrink x stlim sweep only")
+    parser.add_argument("--colony-sweep", action="store_true", help="colony-size sweep only")
+    args = parser.parse_args(argv)
+    seeds = args.seeds if args.seeds is not None else (3 if args.quick else 10)
+    print(f"# bees benchmark: seeds={seeds} quick={args.quick} numpy={np.__version__}")
+    if args.sweep or args.colony_sweep:
+        configs = shrink_stlim_configs() if args.sweep else colony_configs()
+        t = time.perf_counter()
+        sweep(configs, seeds, args.quick, args.jobs)
+        print(f"\nsweep time: {time.perf_counter() - t:.0f} s")
+        return
+    with_pypi = not args.no_pypi
+    if with_pypi:
+        try:
+            import bees_algorithm  # noqa: F401
+        except ImportError:
+            print("bees-algorithm is not installed; pip install -r benchmarks/requirements-bees.txt")
+            with_pypi = False
+    t = time.perf_counter()
+    cells = compare(seeds, args.quick, args.jobs, with_pypi)
+    print_table(cells, args.quick)
+    overhead(100_000 if args.quick else 1_000_000, with_pypi)
+    print(f"\ntotal time: {time.perf_counter() - t:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

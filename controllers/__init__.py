@@ -1,0 +1,36 @@
+"""Impedance controllers: the reference law through mjData, its gains and feedforward modes."""
+
+from controllers.errors import (
+    Impedance2RError,
+    InvalidParameterError,
+    SimulationDivergedError,
+    UnknownNameError,
+)
+from controllers.feedforward import FEEDFORWARD_MODES, check_feedforward
+from controllers.gains import (
+    GAIN_BOUNDS,
+    GAIN_NAMES,
+    PAPER_INITIAL,
+    PAPER_OPTIMUM,
+    ImpedanceGains,
+    validate_gain_batch,
+)
+from controllers.impedance import ImpedanceController
+from controllers.reference import Reference
+
+__all__ = [
+    "FEEDFORWARD_MODES",
+    "GAIN_BOUNDS",
+    "GAIN_NAMES",
+    "PAPER_INITIAL",
+    "PAPER_OPTIMUM",
+    "Impedance2RError",
+    "ImpedanceController",
+    "ImpedanceGains",
+    "InvalidParameterError",
+    "Reference",
+    "SimulationDivergedError",
+    "UnknownNameError",
+    "check_feedforward",
+    "validate_gain_batch",
+]

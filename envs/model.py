@@ -1,0 +1,112 @@
+"""The MuJoCo model of a scenario: one MJCF (``assets/impedance2r.xml``) edited through MjSpec.
+
+Everything that belongs to the scenario (link lengths, masses, inertias, wall pose, timestep,
+integrator, contact parameters) is written into the spec here, so no second XML exists.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from assets import ARM_XML
+from envs.scenario import Scenario
+
+_INTEGRATORS = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+}
+#: Names in the MJCF that the rest of the code relies on.
+TIP_SITE = "tip"
+TIP_GEOM = "tip"
+WALL_GEOM = "wall"
+MOTORS = ("shoulder", "elbow")
+IMPEDANCE_ACTUATORS = ("impedance_x", "impedance_y")
+
+
+def make_spec(
+    scenario: Scenario | None = None,
+    *,
+    impedance_actuators: bool = False,
+    gravcomp: bool = False,
+) -> mujoco.MjSpec:
+    """The editable spec of the arm, wall, sensors and camera for ``scenario``.
+
+    Args:
+        scenario: the task; the paper's defaults when None.
+        impedance_actuators: keep the two Cartesian ``<pid>`` actuators of the compiled
+            impedance law (used by the batched evaluator); the reference model has only the
+            joint motors.
+        gravcomp: compensate gravity on both links through body ``gravcomp`` (the compiled
+            form of the ``"gravity"`` feedforward).
+    """
+    s = scenario or Scenario()
+    spec = mujoco.MjSpec.from_file(str(ARM_XML))
+    spec.option.timestep = s.timestep
+    spec.option.integrator = _INTEGRATORS[s.integrator]
+    spec.option.gravity = [0.0, -s.gravity, 0.0]
+
+    (l1, l2), (m1, m2) = s.link_lengths, s.link_masses
+    for name, length, mass in (("link1", l1, m1), ("link2", l2, m2)):
+        body = spec.body(name)
+        body.mass = mass
+        body.ipos = [length / 2, 0.0, 0.0]
+        rod = mass * length**2 / 12.0  # uniform rod about its centre, axes normal to the rod
+        body.inertia = [1e-6 * rod, rod, rod]
+        body.gravcomp = 1.0 if gravcomp else 0.0
+        spec.geom(name).fromto = [0.0, 0.0, 0.0, length, 0.0, 0.0]
+    spec.body("link2").pos = [l1, 0.0, 0.0]
+    tip, site = spec.geom(TIP_GEOM), spec.site(TIP_SITE)
+    tip.pos = site.pos = [l2, 0.0, 0.0]
+    tip.size = [s.tip_radius, 0.0, 0.0]
+
+    wall = spec.geom(WALL_GEOM)
+    half_thickness, half_length = wall.size[0], wall.size[1]
+    mid = 0.5 * (s.c_above - s.b_below)  # centre the slab on the B-C stretch
+    centre = (s.wall_distance + half_thickness) * s.normal + mid * s.tangent
+    wall.pos = [centre[0], centre[1], 0.0]
+    half_angle = 0.5 * math.radians(90.0 - s.wall_angle_deg)
+    wall.quat = [math.cos(half_angle), 0.0, 0.0, math.sin(half_angle)]
+    wall.size = [half_thickness, max(half_length, 0.5 * (s.b_below + s.c_above) + 0.3), wall.size[2]]
+
+    for geom in (tip, wall):
+        geom.solref = list(s.solref)
+        geom.solimp = list(s.solimp)
+        geom.condim = 3 if s.friction > 0 else 1
+        geom.friction = [s.friction, 0.005, 0.0001]
+
+    if not impedance_actuators:
+        for name in IMPEDANCE_ACTUATORS:
+            spec.delete(spec.actuator(name))
+    return spec
+
+
+def make_model(
+    scenario: Scenario | None = None,
+    *,
+    impedance_actuators: bool = False,
+    gravcomp: bool = False,
+) -> mujoco.MjModel:
+    """Compiles the model of ``scenario`` (see ``make_spec`` for the options)."""
+    return make_spec(scenario, impedance_actuators=impedance_actuators, gravcomp=gravcomp).compile()
+
+
+def initial_state(model: mujoco.MjModel, scenario: Scenario, data: mujoco.MjData) -> None:
+    """Resets ``data`` to the scenario's start: at rest at A, integral states zero."""
+    mujoco.mj_resetData(model, data)
+    data.qpos[:] = scenario.initial_qpos()
+    mujoco.mj_forward(model, data)
+
+
+def sensor_slice(model: mujoco.MjModel, name: str) -> slice:
+    """The slice of ``sensordata`` that holds sensor ``name``."""
+    sensor = model.sensor(name)
+    return slice(int(sensor.adr[0]), int(sensor.adr[0] + sensor.dim[0]))
+
+
+def motor_ctrl_indices(model: mujoco.MjModel) -> np.ndarray:
+    """Indices in ``ctrl`` of the two joint motors."""
+    return np.array([int(model.actuator_ctrladr[model.actuator(name).id]) for name in MOTORS])

@@ -1,0 +1,67 @@
+"""The objective of Eq. 12 and its one integrand, shared by ``simulate``, ``evaluate`` and the env.
+
+    f_obj = integral from t1 to t2 of |x_d - x|^2 + (Fn - F_d(t))^2 dt
+
+t1 is the first sample in contact with the wall (detected, not scheduled), t2 the arrival at C
+(the end of the episode). F_d follows the force ramp (it is the paper's 50 N from t_contact +
+t_push on). The integral is the left rectangle rule on the control grid: sample k holds the state
+at t_k and the contact force of the step t_k -> t_k + dt.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def integrand(
+    x_d: np.ndarray, x: np.ndarray, fn: np.ndarray, f_d: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The two terms of Eq. 12 per sample: position |x_d - x|^2 [m^2] and force (Fn - F_d)^2 [N^2].
+
+    Args:
+        x_d, x: (..., 2) desired and actual tip positions.
+        fn, f_d: (...) measured normal force and its target.
+    """
+    e = np.asarray(x_d) - np.asarray(x)
+    return np.sum(e * e, axis=-1), (np.asarray(fn) - np.asarray(f_d)) ** 2
+
+
+def contact_index(in_contact: np.ndarray) -> int | None:
+    """Index of the first sample in contact (t1), or None if the tip never touches the wall."""
+    hits = np.flatnonzero(in_contact)
+    return int(hits[0]) if hits.size else None
+
+
+def filter_force(fn: np.ndarray, dt: float, bandwidth_hz: float | None) -> np.ndarray:
+    """A first-order force sensor (exact discretisation of 1 / (1 + s / (2 pi f))); None = raw."""
+    if bandwidth_hz is None:
+        return fn
+    alpha = 1.0 - math.exp(-2.0 * math.pi * bandwidth_hz * dt)
+    out = np.empty_like(fn)
+    y = 0.0
+    for k, value in enumerate(fn):
+        y += alpha * (value - y)
+        out[k] = y
+    return out
+
+
+def objective(
+    x_d: np.ndarray,
+    x: np.ndarray,
+    fn: np.ndarray,
+    f_d: np.ndarray,
+    in_contact: np.ndarray,
+    dt: float,
+) -> tuple[float, int | None]:
+    """f_obj of Eq. 12 over the window [t1, t2) and the index of t1.
+
+    Returns +inf (and None) when the tip never touches the wall: an empty window must not look
+    like a perfect score.
+    """
+    k1 = contact_index(in_contact)
+    if k1 is None:
+        return math.inf, None
+    pos, force = integrand(x_d[k1:], x[k1:], fn[k1:], f_d[k1:])
+    return float(dt * (np.sum(pos) + np.sum(force))), k1

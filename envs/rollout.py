@@ -1,0 +1,151 @@
+"""One rollout of the scenario through the reference controller, and its trajectory record."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from controllers.gains import ImpedanceGains
+from controllers.impedance import ImpedanceController
+from envs.health import divergence
+from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
+from envs.objective import filter_force, objective
+from envs.scenario import Scenario
+
+#: How often (in steps) the rollout checks for divergence; MuJoCo's own warnings are sticky.
+CHECK_EVERY = 50
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """Everything one rollout recorded, sample k at t[k] (state before the step t_k -> t_k + dt).
+
+    Attributes:
+        t: (N,) times [s].
+        q, qdot: (N, 2) joint angles [rad] and velocities [rad/s].
+        x, xdot: (N, 2) tip position [m] and velocity [m/s].
+        x_d, xdot_d: (N, 2) desired tip position and velocity.
+        fn: (N,) normal force of the wall on the tip [N] (after the force-sensor model, if any).
+        fn_raw: (N,) the contact solver's normal force [N].
+        f_d: (N,) target normal force [N].
+        tau: (N, 2) joint torques applied [N m].
+        in_contact: (N,) whether the tip touched the wall during the step.
+        t1: first contact time [s] (None if never).
+        f_obj: Eq. 12 on [t1, t2); +inf if diverged or never in contact.
+        diverged: whether the simulation became unstable; ``message`` says how.
+        gains, feedforward, scenario: what produced it.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    x: np.ndarray
+    xdot: np.ndarray
+    x_d: np.ndarray
+    xdot_d: np.ndarray
+    fn: np.ndarray
+    fn_raw: np.ndarray
+    f_d: np.ndarray
+    tau: np.ndarray
+    in_contact: np.ndarray
+    t1: float | None
+    f_obj: float
+    diverged: bool
+    message: str
+    gains: ImpedanceGains
+    feedforward: str
+    scenario: Scenario
+
+    @property
+    def touched(self) -> bool:
+        """Whether the tip ever touched the wall."""
+        return self.t1 is not None
+
+    def window(self) -> np.ndarray:
+        """Boolean mask of the objective window [t1, t2)."""
+        mask = np.zeros(self.t.shape, bool)
+        if self.t1 is not None:
+            mask[self.t >= self.t1 - 0.5 * self.scenario.timestep] = True
+        return mask
+
+    def force_band(self, settle: float = 0.5) -> tuple[float, float]:
+        """(min, max) of Fn on B -> C from ``settle`` s after the force ramp ends."""
+        mask = self.t >= self.scenario.t_slide_start + settle
+        return float(self.fn[mask].min()), float(self.fn[mask].max())
+
+    def max_position_error(self) -> float:
+        """Largest |x_d - x| on the objective window [m] (inf if it is empty)."""
+        mask = self.window()
+        if not mask.any():
+            return math.inf
+        return float(np.max(np.linalg.norm(self.x_d[mask] - self.x[mask], axis=1)))
+
+
+def simulate(
+    gains: ImpedanceGains | tuple[float, float, float] | np.ndarray,
+    scenario: Scenario | None = None,
+    *,
+    feedforward: str = "gravity",
+    model: mujoco.MjModel | None = None,
+) -> Trajectory:
+    """Runs the whole scenario with the reference impedance controller.
+
+    Args:
+        gains: (k, b, i) or ``ImpedanceGains``.
+        scenario: the task; the paper's defaults when None.
+        feedforward: one of ``controllers.FEEDFORWARD_MODES``.
+        model: a prebuilt ``make_model(scenario)`` to skip compiling (it must match scenario).
+
+    Returns:
+        The trajectory record with ``f_obj`` (+inf when it diverged or never touched the wall).
+    """
+    scenario = scenario or Scenario()
+    gains = gains if isinstance(gains, ImpedanceGains) else ImpedanceGains.from_array(gains)
+    model = model or make_model(scenario)
+    reference = scenario.reference()
+    controller = ImpedanceController(model, reference, gains, feedforward=feedforward)
+    data = mujoco.MjData(model)
+    initial_state(model, scenario, data)
+
+    n = reference.n
+    q, qdot, x, xdot, tau = (np.full((n, 2), np.nan) for _ in range(5))
+    fn, found = np.zeros(n), np.zeros(n)
+    motors = motor_ctrl_indices(model)
+    pos_s, vel_s = sensor_slice(model, "tip_pos"), sensor_slice(model, "tip_vel")
+    contact = sensor_slice(model, "wall_contact").start  # [found, fx, fy, fz] in the contact frame
+    message, steps = "", n
+    for k in range(n):
+        mujoco.mj_step1(model, data)
+        q[k], qdot[k] = data.qpos, data.qvel
+        u = controller.torque(data, k)
+        data.ctrl[motors] = u
+        mujoco.mj_step2(model, data)
+        sd = data.sensordata
+        x[k], xdot[k], tau[k] = sd[pos_s][:2], sd[vel_s][:2], u
+        found[k], fn[k] = sd[contact], sd[contact + 1]
+        if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
+            reason = divergence(data)
+            if reason:
+                message, steps = reason, k + 1
+                break
+
+    diverged = bool(message)
+    fn_measured = filter_force(fn, scenario.timestep, scenario.force_filter_hz)
+    if diverged:
+        f_obj, k1 = math.inf, None
+        hits = np.flatnonzero(found[:steps] > 0)
+        k1 = int(hits[0]) if hits.size else None
+    else:
+        f_obj, k1 = objective(reference.x, x, fn_measured, reference.force, found > 0,
+                              scenario.timestep)
+        if k1 is None:
+            message = "the tip never touched the wall"
+    return Trajectory(
+        t=reference.t, q=q, qdot=qdot, x=x, xdot=xdot, x_d=reference.x, xdot_d=reference.xdot,
+        fn=fn_measured, fn_raw=fn, f_d=reference.force, tau=tau, in_contact=found > 0,
+        t1=None if k1 is None else float(reference.t[k1]), f_obj=f_obj, diverged=diverged,
+        message=message, gains=gains, feedforward=feedforward, scenario=scenario,
+    )

@@ -1,0 +1,336 @@
+"""The task of the paper's Figure 3, as we read it (the figure itself is missing from the paper).
+
+Geometry (all in the arm's x-y plane, joint 1 at the origin, y up):
+
+- the wall is the line n . p = ``wall_distance`` with unit normal n = (cos(90 - angle), sin(90 - angle))
+  pointing away from the robot (angle = 65 deg to the ground, so n = (cos 25, sin 25), the direction
+  Eq. 11 pushes); it leans over the robot: going up the wall moves towards joint 1;
+- the contact line is where the tip sphere's centre touches the wall, n . p = wall_distance - r;
+- B and C lie on the contact line, ``b_below`` below and ``c_above`` above the foot of the
+  perpendicular from joint 1, measured along the wall's upward tangent t = (-sin 25, cos 25);
+- A lies ``approach`` metres from B back along -n.
+
+Timing: A -> B on [0, t_contact] (quintic: zero velocity and acceleration at both ends), touching
+at t_contact; the push force ramps smoothly (quintic) 0 -> ``force`` on [t_contact, t_contact +
+t_push] holding at B; B -> C (quintic) on the next ``t_slide`` seconds holding the force. The
+objective window ends on arrival at C, t_end = t_contact + t_push + t_slide.
+
+Joint path: analytic inverse kinematics, elbow up (the elbow above the line from joint 1 to the
+tip, so no link goes below the ground), or elbow down on request.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers.errors import InvalidParameterError
+from controllers.reference import Reference
+
+INTEGRATORS: tuple[str, ...] = ("Euler", "implicitfast", "implicit")
+PHASES: tuple[str, ...] = ("approach", "push", "slide")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Every number that defines the benchmark task; defaults are our reading of the paper.
+
+    Attributes:
+        link_lengths: L1, L2 [m].
+        link_masses: m1, m2 [kg]; each link is a uniform rod (I = m L^2 / 12 about its centre).
+        gravity: magnitude of gravity along -y [m/s^2].
+        wall_angle_deg: wall inclination to the ground, in (0, 90) deg.
+        wall_distance: perpendicular distance of the wall's face from joint 1 [m].
+        tip_radius: radius of the tip's contact sphere [m].
+        b_below, c_above: B below and C above the foot of the perpendicular, along the wall [m].
+        approach: distance of A from B along -n [m].
+        t_contact, t_push, t_slide: durations of A->B, the force ramp at B and B->C [s].
+        force: the push F_d held on B->C (Eq. 11) [N].
+        timestep: physics and control period [s].
+        integrator: MuJoCo integrator, one of ``INTEGRATORS``.
+        solref, solimp: MuJoCo contact parameters of the tip-wall contact (defaults: MuJoCo's).
+        friction: tip-wall sliding friction coefficient; 0 means frictionless (condim 1).
+        elbow: "up" or "down" inverse-kinematics branch.
+        force_filter_hz: bandwidth of a first-order force sensor that filters Fn before it enters
+            the objective; None uses the raw contact force.
+    """
+
+    link_lengths: tuple[float, float] = (1.0, 1.0)
+    link_masses: tuple[float, float] = (5.0, 5.0)
+    gravity: float = 9.81
+    wall_angle_deg: float = 65.0
+    wall_distance: float = 1.0
+    tip_radius: float = 0.02
+    b_below: float = 0.2
+    c_above: float = 0.6
+    approach: float = 0.4
+    t_contact: float = 5.0
+    t_push: float = 2.0
+    t_slide: float = 5.0
+    force: float = 50.0
+    timestep: float = 0.001
+    integrator: str = "Euler"
+    solref: tuple[float, float] = (0.02, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
+    friction: float = 0.0
+    elbow: str = "up"
+    force_filter_hz: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("link_lengths", "link_masses", "solref", "solimp"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        _validate(self)
+
+    # -- geometry ----------------------------------------------------------------------------
+    @property
+    def normal(self) -> np.ndarray:
+        """Unit wall normal pointing away from the robot (the push direction of Eq. 11)."""
+        a = math.radians(90.0 - self.wall_angle_deg)
+        return np.array([math.cos(a), math.sin(a)])
+
+    @property
+    def tangent(self) -> np.ndarray:
+        """Unit direction up the wall (from B towards C)."""
+        n = self.normal
+        return np.array([-n[1], n[0]])
+
+    @property
+    def foot(self) -> np.ndarray:
+        """Foot of the perpendicular from joint 1 on the contact line."""
+        return (self.wall_distance - self.tip_radius) * self.normal
+
+    @property
+    def point_b(self) -> np.ndarray:
+        """Where the tip first touches the wall."""
+        return self.foot - self.b_below * self.tangent
+
+    @property
+    def point_c(self) -> np.ndarray:
+        """Where the slide along the wall ends."""
+        return self.foot + self.c_above * self.tangent
+
+    @property
+    def point_a(self) -> np.ndarray:
+        """The start, in free space."""
+        return self.point_b - self.approach * self.normal
+
+    # -- timing ------------------------------------------------------------------------------
+    @property
+    def t_slide_start(self) -> float:
+        """End of the force ramp, start of B -> C [s]."""
+        return self.t_contact + self.t_push
+
+    @property
+    def t_end(self) -> float:
+        """Arrival at C: the end of the episode and of the objective window [s]."""
+        return self.t_contact + self.t_push + self.t_slide
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control steps of one episode."""
+        return int(round(self.t_end / self.timestep))
+
+    def times(self) -> np.ndarray:
+        """The control grid t_k = k dt, k = 0 .. n_steps - 1."""
+        return np.arange(self.n_steps) * self.timestep
+
+    def phase(self, t: float | np.ndarray) -> np.ndarray:
+        """Phase index at t: 0 approach, 1 push (force ramp at B), 2 slide (B -> C)."""
+        t = np.asarray(t, dtype=float)
+        return (t >= self.t_contact).astype(int) + (t >= self.t_slide_start).astype(int)
+
+    # -- desired motion and force ---------------------------------------------------------------
+    def desired_tip(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Desired tip position, velocity and acceleration at t, each of shape t.shape + (2,)."""
+        t = np.asarray(t, dtype=float)
+        a, b, c = self.point_a, self.point_b, self.point_c
+        s1, ds1, dds1 = _quintic(t / self.t_contact)
+        s2, ds2, dds2 = _quintic((t - self.t_slide_start) / self.t_slide)
+        approaching = (t < self.t_contact)[..., None]
+        x = np.where(approaching, a + np.multiply.outer(s1, b - a), b + np.multiply.outer(s2, c - b))
+        v = np.where(
+            approaching,
+            np.multiply.outer(ds1 / self.t_contact, b - a),
+            np.multiply.outer(ds2 / self.t_slide, c - b),
+        )
+        acc = np.where(
+            approaching,
+            np.multiply.outer(dds1 / self.t_contact**2, b - a),
+            np.multiply.outer(dds2 / self.t_slide**2, c - b),
+        )
+        return x, v, acc
+
+    def desired_force(self, t: float | np.ndarray) -> np.ndarray:
+        """Desired normal force F_d(t): 0 before contact, a quintic ramp, then ``force``."""
+        s, _, _ = _quintic((np.asarray(t, dtype=float) - self.t_contact) / self.t_push)
+        return self.force * s
+
+    def inverse_kinematics(self, p: np.ndarray) -> np.ndarray:
+        """Joint angles (theta1, theta2) that put the tip centre at p (..., 2), on the elbow branch."""
+        p = np.asarray(p, dtype=float)
+        l1, l2 = self.link_lengths
+        r2 = np.sum(p**2, axis=-1)
+        c2 = np.clip((r2 - l1**2 - l2**2) / (2 * l1 * l2), -1.0, 1.0)
+        q2 = np.arccos(c2) * (-1.0 if self.elbow == "up" else 1.0)
+        q1 = np.arctan2(p[..., 1], p[..., 0]) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+        return np.stack([q1, q2], axis=-1)
+
+    def forward_kinematics(self, q: np.ndarray) -> np.ndarray:
+        """Tip centre position of Eq. 8 for joint angles q (..., 2)."""
+        q = np.asarray(q, dtype=float)
+        l1, l2 = self.link_lengths
+        q12 = q[..., 0] + q[..., 1]
+        return np.stack(
+            [
+                l1 * np.cos(q[..., 0]) + l2 * np.cos(q12),
+                l1 * np.sin(q[..., 0]) + l2 * np.sin(q12),
+            ],
+            axis=-1,
+        )
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Tip Jacobian of Eq. 9 for q (..., 2), shape (..., 2, 2)."""
+        q = np.asarray(q, dtype=float)
+        l1, l2 = self.link_lengths
+        s1, c1 = np.sin(q[..., 0]), np.cos(q[..., 0])
+        s12, c12 = np.sin(q[..., 0] + q[..., 1]), np.cos(q[..., 0] + q[..., 1])
+        row_x = np.stack([-l1 * s1 - l2 * s12, -l2 * s12], axis=-1)
+        row_y = np.stack([l1 * c1 + l2 * c12, l2 * c12], axis=-1)
+        return np.stack([row_x, row_y], axis=-2)
+
+    def initial_qpos(self) -> np.ndarray:
+        """Joint angles at A (the arm starts at rest there)."""
+        return self.inverse_kinematics(self.point_a)
+
+    def reference(self) -> Reference:
+        """Desired tip motion, force and joint motion on the control grid (cached per scenario)."""
+        return _reference(self)
+
+    def replace(self, **changes: object) -> Scenario:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """Every field plus the derived points and times, JSON-ready."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out = {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
+        for name in ("point_a", "point_b", "point_c", "normal"):
+            out[name] = getattr(self, name).tolist()
+        out["t_end"] = self.t_end
+        return out
+
+
+def _quintic(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-jerk blend s(tau) on [0, 1] (clamped outside) and its first two derivatives."""
+    tau = np.clip(tau, 0.0, 1.0)
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    ds = 30.0 * tau**2 * (1.0 - tau) ** 2
+    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
+    return s, ds, dds
+
+
+@functools.lru_cache(maxsize=16)
+def _reference(scenario: Scenario) -> Reference:
+    t = scenario.times()
+    x, xdot, xddot = scenario.desired_tip(t)
+    q = scenario.inverse_kinematics(x)
+    jac = scenario.jacobian(q)
+    qdot = np.linalg.solve(jac, xdot[..., None])[..., 0]
+    l1, l2 = scenario.link_lengths
+    w1, w12 = qdot[:, 0], qdot[:, 0] + qdot[:, 1]
+    q12 = q[:, 0] + q[:, 1]
+    jdot_qdot = np.stack(
+        [
+            -l1 * np.cos(q[:, 0]) * w1**2 - l2 * np.cos(q12) * w12**2,
+            -l1 * np.sin(q[:, 0]) * w1**2 - l2 * np.sin(q12) * w12**2,
+        ],
+        axis=-1,
+    )
+    qddot = np.linalg.solve(jac, (xddot - jdot_qdot)[..., None])[..., 0]
+    return Reference(
+        t=t,
+        x=x,
+        xdot=xdot,
+        xddot=xddot,
+        force=scenario.desired_force(t),
+        normal=scenario.normal,
+        q=q,
+        qdot=qdot,
+        qddot=qddot,
+    )
+
+
+def _check(ok: bool, field: str, value: object, allowed: str) -> None:
+    if not ok:
+        raise InvalidParameterError(field, value, allowed)
+
+
+def _finite(value: object) -> bool:
+    try:
+        return math.isfinite(float(value))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+
+
+def _validate(s: Scenario) -> None:
+    for name in (
+        "gravity", "wall_angle_deg", "wall_distance", "tip_radius", "b_below", "c_above",
+        "approach", "t_contact", "t_push", "t_slide", "force", "timestep", "friction",
+    ):
+        _check(_finite(getattr(s, name)), name, getattr(s, name), "a finite number")
+    _check(len(s.link_lengths) == 2 and min(s.link_lengths) > 0 and all(map(_finite, s.link_lengths)),
+           "link_lengths", s.link_lengths, "two finite lengths > 0 [m]")
+    _check(len(s.link_masses) == 2 and min(s.link_masses) > 0 and all(map(_finite, s.link_masses)),
+           "link_masses", s.link_masses, "two finite masses > 0 [kg]")
+    _check(s.gravity >= 0, "gravity", s.gravity, ">= 0 [m/s^2]")
+    _check(0.0 < s.wall_angle_deg < 90.0, "wall_angle_deg", s.wall_angle_deg, "in (0, 90) degrees")
+    _check(s.tip_radius > 0, "tip_radius", s.tip_radius, "> 0 [m]")
+    _check(s.wall_distance > s.tip_radius, "wall_distance", s.wall_distance,
+           f"> tip_radius = {s.tip_radius} [m]")
+    for name in ("t_contact", "t_push", "t_slide"):
+        _check(getattr(s, name) > 0, name, getattr(s, name), "a duration > 0 [s]")
+    _check(0 < s.timestep <= 0.01, "timestep", s.timestep, "in (0, 0.01] s")
+    _check(s.timestep <= min(s.t_contact, s.t_push, s.t_slide) / 10, "timestep", s.timestep,
+           "at most a tenth of the shortest phase duration")
+    _check(s.force >= 0, "force", s.force, ">= 0 [N]")
+    _check(s.friction >= 0, "friction", s.friction, ">= 0 (0 = frictionless)")
+    _check(s.integrator in INTEGRATORS, "integrator", s.integrator, f"one of {INTEGRATORS}")
+    _check(s.elbow in ("up", "down"), "elbow", s.elbow, "'up' or 'down'")
+    _check(len(s.solref) == 2 and all(map(_finite, s.solref)) and min(s.solref) > 0,
+           "solref", s.solref, "(timeconst > 0, dampratio > 0)")
+    _check(len(s.solimp) == 5 and all(map(_finite, s.solimp))
+           and 0 < s.solimp[0] <= s.solimp[1] < 1 and s.solimp[2] > 0,
+           "solimp", s.solimp, "(dmin, dmax, width, midpoint, power) with 0 < dmin <= dmax < 1, width > 0")
+    _check(s.solref[0] >= 2 * s.timestep, "solref", s.solref,
+           f"timeconst >= 2 * timestep = {2 * s.timestep} s (MuJoCo's stability limit)")
+    if s.force_filter_hz is not None:
+        _check(_finite(s.force_filter_hz) and s.force_filter_hz > 0, "force_filter_hz",
+               s.force_filter_hz, "None or a bandwidth > 0 [Hz]")
+    _check(s.b_below + s.c_above > 0, "c_above", s.c_above, "> -b_below (C must be above B)")
+    _check(s.approach > 0, "approach", s.approach,
+           "> 0 [m]: A must be on the robot's side of the wall, or the path crosses it before B")
+    # Reach: every path point strictly inside the annulus |L1 - L2| < |p| < L1 + L2, away from the
+    # singular boundary (a straight segment is farthest from joint 1 at an end, nearest anywhere).
+    l1, l2 = s.link_lengths
+    r_min, r_max = abs(l1 - l2) + 0.05, l1 + l2 - 0.05
+    points = {"A": s.point_a, "B": s.point_b, "C": s.point_c}
+    for label, p in points.items():
+        _check(float(np.linalg.norm(p)) < r_max, f"point {label}", p.round(4).tolist(),
+               f"within reach: |p| < L1 + L2 - 0.05 = {r_max:.3f} m")
+    for (la, pa), (lb, pb) in (
+        (("A", points["A"]), ("B", points["B"])),
+        (("B", points["B"]), ("C", points["C"])),
+    ):
+        d = _segment_distance_to_origin(pa, pb)
+        _check(d > r_min, f"path {la}->{lb}", round(d, 4),
+               f"must keep |p| > |L1 - L2| + 0.05 = {r_min:.3f} m from joint 1 (singularity)")
+
+
+def _segment_distance_to_origin(a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    u = float(np.clip(-a @ ab / max(ab @ ab, 1e-300), 0.0, 1.0))
+    return float(np.linalg.norm(a + u * ab))
