@@ -43,7 +43,10 @@ def _evaluator(
         out = np.empty(x.shape[0])
         for i, row in enumerate(x):
             try:
-                value = np.asarray(fun(row, *args), dtype=float)
+                value = fun(row, *args)
+                if value is None:
+                    raise TypeError("fun returned None")
+                value = np.asarray(value, dtype=float)
             except (TypeError, ValueError) as exc:
                 raise BeesValueError(f"fun must return a real number, got an error: {exc}") from exc
             if value.shape not in ((), (1,)):

@@ -9,6 +9,7 @@ _WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
 )
 #: Joint speeds above this [rad/s] mean the arm is flailing: no controller of this task asks it.
 MAX_JOINT_SPEED = 100.0
@@ -22,7 +23,7 @@ def divergence(data: mujoco.MjData) -> str | None:
     """
     for warning in _WARNINGS:
         if data.warning[warning].number > 0:
-            return f"MuJoCo warning {warning.name} at t = {data.warning[warning].lastinfo}"
+            return f"MuJoCo warning {warning.name} (simulation unstable) by t = {data.time:.3f} s"
     if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
         return f"non-finite state at t = {data.time:.3f} s"
     speed = float(np.max(np.abs(data.qvel)))
