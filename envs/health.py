@@ -15,12 +15,16 @@ _WARNINGS = (
 MAX_JOINT_SPEED = 100.0
 
 
-def divergence(data: mujoco.MjData) -> str | None:
+def divergence(data: mujoco.MjData, expected_time: float | None = None) -> str | None:
     """Why the state in ``data`` is not trustworthy, or None if it is.
 
-    MuJoCo resets the state itself on a bad qacc and only raises a warning counter, so the
-    counters are checked as well as the state.
+    MuJoCo handles a bad qacc by resetting the whole mjData (warning counters included) and
+    going on from the initial state, so a clock that went back is the surest sign: pass the
+    time the simulation should have reached as ``expected_time``.
     """
+    if expected_time is not None and abs(data.time - expected_time) > 1e-9 + 1e-9 * expected_time:
+        return (f"simulation unstable: MuJoCo reset the state (clock at {data.time:.3f} s, "
+                f"expected {expected_time:.3f} s)")
     for warning in _WARNINGS:
         if data.warning[warning].number > 0:
             return f"MuJoCo warning {warning.name} (simulation unstable) by t = {data.time:.3f} s"

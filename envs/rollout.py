@@ -127,7 +127,7 @@ def simulate(
         x[k], xdot[k], tau[k] = sd[pos_s][:2], sd[vel_s][:2], u
         found[k], fn[k] = sd[contact], sd[contact + 1]
         if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
-            reason = divergence(data)
+            reason = divergence(data, (k + 1) * scenario.timestep)
             if reason:
                 message, steps = reason, k + 1
                 break
