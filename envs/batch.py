@@ -1,0 +1,229 @@
+"""Batched f_obj: a population of gains evaluated at the speed of MuJoCo itself.
+
+The impedance law is compiled into the model, so a whole rollout is open-loop controls for
+``mujoco.rollout`` and no Python runs per step:
+
+- two Cartesian ``<pid>`` actuators on the tip site, relative to the base site, gear along x and
+  y: force = kp (x_d - x) + kv (xdot_d - xdot) + ki act + ff with kp = k, kv = b, ki = i, the
+  integral of (x_d - x) kept in the actuator's activation, controls [x_d, xdot_d, F_d n] per axis.
+  This is Eq. 7 + 11 and, through the site transmission's moment J^T, Eq. 10;
+- ``"gravity"`` feedforward: body ``gravcomp``, exact at the actual state;
+- ``"desired"`` feedforward: the joint motors play the inverse-dynamics torques of the desired
+  path (precomputed with ``mj_inverse``);
+- one model per candidate (gains in ``actuator_gainprm`` / ``actuator_biasprm``) and all
+  candidates in one threaded ``Rollout`` call; x and Fn come from sensors.
+
+``"bias"`` and ``"computed_torque"`` need the state inside the law (qfrc_bias, M(q)), which no
+actuator can express; they fall back to the Python reference controller, one rollout after the
+other (about 6x slower, and not threaded because of the GIL).
+
+Every candidate runs on its own ``MjData`` from the same initial state, so its result does not
+depend on its position in the batch, the batch size or the thread count.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+import os
+from dataclasses import dataclass
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from controllers.feedforward import check_feedforward, desired_torques
+from controllers.gains import validate_gain_batch
+from envs.health import MAX_JOINT_SPEED
+from envs.model import IMPEDANCE_ACTUATORS, MOTORS, initial_state, make_model, sensor_slice
+from envs.objective import filter_force, objective
+from envs.rollout import simulate
+from envs.scenario import Scenario
+
+COMPILED_MODES: tuple[str, ...] = ("gravity", "desired")
+#: Candidates per Rollout call: bounds memory (sensordata is chunk x steps x 12 doubles).
+CHUNK = 32
+
+
+@dataclass(frozen=True, eq=False)
+class CandidateRecord:
+    """What a batch keeps of one candidate: enough to plot and check it, no full state.
+
+    Attributes:
+        gains: (3,) k, b, i.
+        f_obj: its objective.
+        fn: (N,) normal force [N] (after the force-sensor model, if any).
+        x: (N, 2) tip position [m].
+        t1: first contact time [s], None if never.
+        diverged: whether it went unstable.
+    """
+
+    gains: np.ndarray
+    f_obj: float
+    fn: np.ndarray
+    x: np.ndarray
+    t1: float | None
+    diverged: bool
+
+
+def evaluate(
+    gains: np.ndarray,
+    scenario: Scenario | None = None,
+    *,
+    feedforward: str = "gravity",
+    threads: int | None = None,
+    records: int = 0,
+) -> np.ndarray | tuple[np.ndarray, list[CandidateRecord]]:
+    """f_obj of Eq. 12 for each row (k, b, i) of ``gains``.
+
+    Args:
+        gains: (N, 3) candidates, finite and >= 0 (checked before anything runs).
+        scenario: the task; the paper's defaults when None.
+        feedforward: one of ``controllers.FEEDFORWARD_MODES``; ``"gravity"`` and ``"desired"``
+            run compiled and threaded, the others through the Python reference.
+        threads: worker threads (default: all cores).
+        records: also return the ``CandidateRecord`` of the best ``records`` candidates.
+
+    Returns:
+        (N,) f_obj, +inf for a candidate that diverged or never touched the wall; and, when
+        ``records`` > 0, the list of records, best first.
+    """
+    batch = validate_gain_batch(gains)
+    check_feedforward(feedforward)
+    scenario = scenario or Scenario()
+    threads = _check_threads(threads)
+    if not isinstance(records, int) or records < 0:
+        raise ValueError(f"records={records!r} is invalid: an int >= 0")
+    if feedforward in COMPILED_MODES:
+        f, kept = _evaluate_compiled(batch, scenario, feedforward, threads, records)
+    else:
+        f, kept = _evaluate_python(batch, scenario, feedforward, records)
+    if records == 0:
+        return f
+    return f, sorted(kept, key=lambda r: r.f_obj)[:records]
+
+
+def _check_threads(threads: int | None) -> int:
+    if threads is None:
+        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                   else os.cpu_count() or 1)
+    if not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads={threads!r} is invalid: an int >= 1 (or None for all cores)")
+    return threads
+
+
+class _Twin:
+    """The compiled model of one (scenario, feedforward), its controls and initial state."""
+
+    def __init__(self, scenario: Scenario, feedforward: str) -> None:
+        self.model = make_model(scenario, impedance_actuators=True,
+                                gravcomp=feedforward == "gravity")
+        m = self.model
+        self.actuators = [m.actuator(name).id for name in IMPEDANCE_ACTUATORS]
+        ref = scenario.reference()
+        control = np.zeros((ref.n, m.nu))
+        push = ref.force_vector
+        for axis, act in enumerate(self.actuators):
+            adr = int(m.actuator_ctrladr[act])
+            control[:, adr : adr + 3] = np.stack(
+                [ref.x[:, axis], ref.xdot[:, axis], push[:, axis]], axis=1
+            )
+        if feedforward == "desired":
+            torques = desired_torques(make_model(scenario), ref)
+            for j, name in enumerate(MOTORS):
+                control[:, int(m.actuator_ctrladr[m.actuator(name).id])] = torques[:, j]
+        self.control = control[None]
+        data = mujoco.MjData(m)
+        initial_state(m, scenario, data)
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self.state0 = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, data, self.state0, spec)
+        self.pos = sensor_slice(m, "tip_pos")
+        self.contact = sensor_slice(m, "wall_contact").start
+        # Full-physics state layout: [time, qpos, qvel, act, ...]
+        self.qvel = slice(1 + m.nq, 1 + m.nq + m.nv)
+
+    def models(self, batch: np.ndarray) -> list[mujoco.MjModel]:
+        out = []
+        for k, b, i in batch:
+            m = copy.copy(self.model)
+            for act in self.actuators:
+                m.actuator_gainprm[act, 0] = i
+                m.actuator_biasprm[act, 1] = -k
+                m.actuator_biasprm[act, 2] = -b
+            out.append(m)
+        return out
+
+
+@functools.lru_cache(maxsize=8)
+def _twin(scenario: Scenario, feedforward: str) -> _Twin:
+    return _Twin(scenario, feedforward)
+
+
+@functools.lru_cache(maxsize=4)
+def _runner(threads: int) -> mujoco.rollout.Rollout:
+    return mujoco.rollout.Rollout(nthread=threads)
+
+
+def _evaluate_compiled(
+    batch: np.ndarray, scenario: Scenario, feedforward: str, threads: int, records: int
+) -> tuple[np.ndarray, list[CandidateRecord]]:
+    twin = _twin(scenario, feedforward)
+    ref = scenario.reference()
+    n, dt = ref.n, scenario.timestep
+    datas = [mujoco.MjData(twin.model) for _ in range(threads)]
+    f = np.empty(len(batch))
+    kept: list[CandidateRecord] = []
+    expected_time = (np.arange(n) + 1) * dt
+    for start in range(0, len(batch), CHUNK):
+        chunk = batch[start : start + CHUNK]
+        state, sensordata = _runner(threads).rollout(
+            twin.models(chunk), datas, np.tile(twin.state0, (len(chunk), 1)), twin.control,
+            nstep=n,
+        )
+        for j, gains in enumerate(chunk):
+            sd = sensordata[j]
+            x = sd[:, twin.pos][:, :2]
+            found, fn = sd[:, twin.contact], sd[:, twin.contact + 1]
+            st = state[j]
+            diverged = not (
+                np.all(np.isfinite(st))
+                and np.all(np.abs(st[:, 0] - expected_time) <= 1e-9 + 1e-9 * expected_time)
+                and np.max(np.abs(st[:, twin.qvel])) <= MAX_JOINT_SPEED
+            )
+            fn = filter_force(fn, dt, scenario.force_filter_hz)
+            if diverged:
+                value, k1 = math.inf, None
+            else:
+                value, k1 = objective(ref.x, x, fn, ref.force, found > 0, dt)
+            f[start + j] = value
+            if records and _worth_keeping(kept, value, records):
+                kept.append(CandidateRecord(gains.copy(), value, fn.copy(), x.copy(),
+                                            None if k1 is None else float(ref.t[k1]), diverged))
+        del state, sensordata
+    return f, kept
+
+
+def _worth_keeping(kept: list[CandidateRecord], value: float, records: int) -> bool:
+    if len(kept) < records:
+        return True
+    worst = max(range(len(kept)), key=lambda r: kept[r].f_obj)
+    if value < kept[worst].f_obj:
+        kept.pop(worst)
+        return True
+    return False
+
+
+def _evaluate_python(
+    batch: np.ndarray, scenario: Scenario, feedforward: str, records: int
+) -> tuple[np.ndarray, list[CandidateRecord]]:
+    model = make_model(scenario)
+    f = np.empty(len(batch))
+    kept: list[CandidateRecord] = []
+    for j, gains in enumerate(batch):
+        tr = simulate(gains, scenario, feedforward=feedforward, model=model)
+        f[j] = tr.f_obj
+        if records and _worth_keeping(kept, tr.f_obj, records):
+            kept.append(CandidateRecord(gains.copy(), tr.f_obj, tr.fn, tr.x, tr.t1, tr.diverged))
+    return f, kept
