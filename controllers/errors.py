@@ -1,4 +1,4 @@
-"""Exceptions of Impedance2R, all under one root so callers can catch the project's errors at once."""
+"""Exceptions of Impedance2R, all under one root so callers can catch them at once."""
 
 
 class Impedance2RError(Exception):
@@ -19,7 +19,7 @@ class InvalidParameterError(Impedance2RError, ValueError):
 
 
 class UnknownNameError(Impedance2RError, KeyError):
-    """A name (feedforward mode, action mode, ...) that does not exist; the message lists those that do."""
+    """A name (feedforward mode, action mode, ...) that does not exist (lists the known)."""
 
     def __init__(self, kind: str, name: str, known: tuple[str, ...]) -> None:
         self.kind = kind

@@ -74,9 +74,7 @@ class ImpedanceController:
         """Clears the integral state."""
         self.integral[:] = 0.0
 
-    def torque(
-        self, data: mujoco.MjData, k: int, x_offset: np.ndarray | None = None
-    ) -> np.ndarray:
+    def torque(self, data: mujoco.MjData, k: int, x_offset: np.ndarray | None = None) -> np.ndarray:
         """Joint torques for control step ``k`` at the state in ``data``.
 
         Args:

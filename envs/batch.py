@@ -36,6 +36,7 @@ import numpy as np
 from controllers.feedforward import check_feedforward, desired_torques
 from controllers.gains import validate_gain_batch
 from envs.health import MAX_JOINT_SPEED
+from envs.metrics import SETTLE, force_band, max_position_error
 from envs.model import IMPEDANCE_ACTUATORS, MOTORS, initial_state, make_model, sensor_slice
 from envs.objective import filter_force, objective
 from envs.rollout import simulate
@@ -65,6 +66,15 @@ class CandidateRecord:
     x: np.ndarray
     t1: float | None
     diverged: bool
+    scenario: Scenario
+
+    def force_band(self, settle: float = SETTLE) -> tuple[float, float]:
+        """(min, max) of Fn on B -> C from ``settle`` s after the force ramp ends."""
+        return force_band(self.fn, self.scenario, settle)
+
+    def max_position_error(self) -> float:
+        """Largest |x_d - x| on the objective window [m]."""
+        return max_position_error(self.x, self.scenario, self.t1)
 
 
 def evaluate(
@@ -106,8 +116,12 @@ def evaluate(
 
 def _check_threads(threads: int | None) -> int:
     if threads is None:
-        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                   else os.cpu_count() or 1)
+        return max(
+            1,
+            len(os.sched_getaffinity(0))
+            if hasattr(os, "sched_getaffinity")
+            else os.cpu_count() or 1,
+        )
     if not isinstance(threads, int) or threads < 1:
         raise ValueError(f"threads={threads!r} is invalid: an int >= 1 (or None for all cores)")
     return threads
@@ -117,8 +131,9 @@ class _Twin:
     """The compiled model of one (scenario, feedforward), its controls and initial state."""
 
     def __init__(self, scenario: Scenario, feedforward: str) -> None:
-        self.model = make_model(scenario, impedance_actuators=True,
-                                gravcomp=feedforward == "gravity")
+        self.model = make_model(
+            scenario, impedance_actuators=True, gravcomp=feedforward == "gravity"
+        )
         m = self.model
         self.actuators = [m.actuator(name).id for name in IMPEDANCE_ACTUATORS]
         ref = scenario.reference()
@@ -179,7 +194,10 @@ def _evaluate_compiled(
     for start in range(0, len(batch), CHUNK):
         chunk = batch[start : start + CHUNK]
         state, sensordata = _runner(threads).rollout(
-            twin.models(chunk), datas, np.tile(twin.state0, (len(chunk), 1)), twin.control,
+            twin.models(chunk),
+            datas,
+            np.tile(twin.state0, (len(chunk), 1)),
+            twin.control,
             nstep=n,
         )
         for j, gains in enumerate(chunk):
@@ -199,8 +217,17 @@ def _evaluate_compiled(
                 value, k1 = objective(ref.x, x, fn, ref.force, found > 0, dt)
             f[start + j] = value
             if records and _worth_keeping(kept, value, records):
-                kept.append(CandidateRecord(gains.copy(), value, fn.copy(), x.copy(),
-                                            None if k1 is None else float(ref.t[k1]), diverged))
+                kept.append(
+                    CandidateRecord(
+                        gains.copy(),
+                        value,
+                        fn.copy(),
+                        x.copy(),
+                        None if k1 is None else float(ref.t[k1]),
+                        diverged,
+                        scenario,
+                    )
+                )
         del state, sensordata
     return f, kept
 
@@ -225,5 +252,7 @@ def _evaluate_python(
         tr = simulate(gains, scenario, feedforward=feedforward, model=model)
         f[j] = tr.f_obj
         if records and _worth_keeping(kept, tr.f_obj, records):
-            kept.append(CandidateRecord(gains.copy(), tr.f_obj, tr.fn, tr.x, tr.t1, tr.diverged))
+            kept.append(
+                CandidateRecord(gains.copy(), tr.f_obj, tr.fn, tr.x, tr.t1, tr.diverged, scenario)
+            )
     return f, kept

@@ -23,8 +23,10 @@ def divergence(data: mujoco.MjData, expected_time: float | None = None) -> str |
     time the simulation should have reached as ``expected_time``.
     """
     if expected_time is not None and abs(data.time - expected_time) > 1e-9 + 1e-9 * expected_time:
-        return (f"simulation unstable: MuJoCo reset the state (clock at {data.time:.3f} s, "
-                f"expected {expected_time:.3f} s)")
+        return (
+            f"simulation unstable: MuJoCo reset the state (clock at {data.time:.3f} s, "
+            f"expected {expected_time:.3f} s)"
+        )
     for warning in _WARNINGS:
         if data.warning[warning].number > 0:
             return f"MuJoCo warning {warning.name} (simulation unstable) by t = {data.time:.3f} s"

@@ -70,7 +70,11 @@ def make_spec(
     wall.pos = [centre[0], centre[1], 0.0]
     half_angle = 0.5 * math.radians(90.0 - s.wall_angle_deg)
     wall.quat = [math.cos(half_angle), 0.0, 0.0, math.sin(half_angle)]
-    wall.size = [half_thickness, max(half_length, 0.5 * (s.b_below + s.c_above) + 0.3), wall.size[2]]
+    wall.size = [
+        half_thickness,
+        max(half_length, 0.5 * (s.b_below + s.c_above) + 0.3),
+        wall.size[2],
+    ]
 
     for geom in (tip, wall):
         geom.solref = list(s.solref)

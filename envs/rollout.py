@@ -11,6 +11,7 @@ import numpy as np
 from controllers.gains import ImpedanceGains
 from controllers.impedance import ImpedanceController
 from envs.health import divergence
+from envs.metrics import SETTLE, force_band, max_position_error
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import filter_force, objective
 from envs.scenario import Scenario
@@ -66,22 +67,17 @@ class Trajectory:
 
     def window(self) -> np.ndarray:
         """Boolean mask of the objective window [t1, t2)."""
-        mask = np.zeros(self.t.shape, bool)
-        if self.t1 is not None:
-            mask[self.t >= self.t1 - 0.5 * self.scenario.timestep] = True
-        return mask
+        if self.t1 is None:
+            return np.zeros(self.t.shape, bool)
+        return self.t >= self.t1 - 0.5 * self.scenario.timestep
 
-    def force_band(self, settle: float = 0.5) -> tuple[float, float]:
+    def force_band(self, settle: float = SETTLE) -> tuple[float, float]:
         """(min, max) of Fn on B -> C from ``settle`` s after the force ramp ends."""
-        mask = self.t >= self.scenario.t_slide_start + settle
-        return float(self.fn[mask].min()), float(self.fn[mask].max())
+        return force_band(self.fn, self.scenario, settle)
 
     def max_position_error(self) -> float:
         """Largest |x_d - x| on the objective window [m] (inf if it is empty)."""
-        mask = self.window()
-        if not mask.any():
-            return math.inf
-        return float(np.max(np.linalg.norm(self.x_d[mask] - self.x[mask], axis=1)))
+        return max_position_error(self.x, self.scenario, self.t1)
 
 
 def simulate(
@@ -139,13 +135,29 @@ def simulate(
         hits = np.flatnonzero(found[:steps] > 0)
         k1 = int(hits[0]) if hits.size else None
     else:
-        f_obj, k1 = objective(reference.x, x, fn_measured, reference.force, found > 0,
-                              scenario.timestep)
+        f_obj, k1 = objective(
+            reference.x, x, fn_measured, reference.force, found > 0, scenario.timestep
+        )
         if k1 is None:
             message = "the tip never touched the wall"
     return Trajectory(
-        t=reference.t, q=q, qdot=qdot, x=x, xdot=xdot, x_d=reference.x, xdot_d=reference.xdot,
-        fn=fn_measured, fn_raw=fn, f_d=reference.force, tau=tau, in_contact=found > 0,
-        t1=None if k1 is None else float(reference.t[k1]), f_obj=f_obj, diverged=diverged,
-        message=message, gains=gains, feedforward=feedforward, scenario=scenario,
+        t=reference.t,
+        q=q,
+        qdot=qdot,
+        x=x,
+        xdot=xdot,
+        x_d=reference.x,
+        xdot_d=reference.xdot,
+        fn=fn_measured,
+        fn_raw=fn,
+        f_d=reference.force,
+        tau=tau,
+        in_contact=found > 0,
+        t1=None if k1 is None else float(reference.t[k1]),
+        f_obj=f_obj,
+        diverged=diverged,
+        message=message,
+        gains=gains,
+        feedforward=feedforward,
+        scenario=scenario,
     )

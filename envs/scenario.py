@@ -2,8 +2,8 @@
 
 Geometry (all in the arm's x-y plane, joint 1 at the origin, y up):
 
-- the wall is the line n . p = ``wall_distance`` with unit normal n = (cos(90 - angle), sin(90 - angle))
-  pointing away from the robot (angle = 65 deg to the ground, so n = (cos 25, sin 25), the direction
+- the wall is the line n . p = ``wall_distance``, unit normal n = (cos(90 - a), sin(90 - a))
+  pointing away from the robot (a = 65 deg to the ground, so n = (cos 25, sin 25), the direction
   Eq. 11 pushes); it leans over the robot: going up the wall moves towards joint 1;
 - the contact line is where the tip sphere's centre touches the wall, n . p = wall_distance - r;
 - B and C lie on the contact line, ``b_below`` below and ``c_above`` above the foot of the
@@ -132,7 +132,7 @@ class Scenario:
     @property
     def n_steps(self) -> int:
         """Number of control steps of one episode."""
-        return int(round(self.t_end / self.timestep))
+        return round(self.t_end / self.timestep)
 
     def times(self) -> np.ndarray:
         """The control grid t_k = k dt, k = 0 .. n_steps - 1."""
@@ -151,7 +151,9 @@ class Scenario:
         s1, ds1, dds1 = _quintic(t / self.t_contact)
         s2, ds2, dds2 = _quintic((t - self.t_slide_start) / self.t_slide)
         approaching = (t < self.t_contact)[..., None]
-        x = np.where(approaching, a + np.multiply.outer(s1, b - a), b + np.multiply.outer(s2, c - b))
+        x = np.where(
+            approaching, a + np.multiply.outer(s1, b - a), b + np.multiply.outer(s2, c - b)
+        )
         v = np.where(
             approaching,
             np.multiply.outer(ds1 / self.t_contact, b - a),
@@ -170,7 +172,7 @@ class Scenario:
         return self.force * s
 
     def inverse_kinematics(self, p: np.ndarray) -> np.ndarray:
-        """Joint angles (theta1, theta2) that put the tip centre at p (..., 2), on the elbow branch."""
+        """Joint angles (theta1, theta2) for the tip centre at p (..., 2) on the elbow branch."""
         p = np.asarray(p, dtype=float)
         l1, l2 = self.link_lengths
         r2 = np.sum(p**2, axis=-1)
@@ -278,56 +280,113 @@ def _finite(value: object) -> bool:
 
 def _validate(s: Scenario) -> None:
     for name in (
-        "gravity", "wall_angle_deg", "wall_distance", "tip_radius", "b_below", "c_above",
-        "approach", "t_contact", "t_push", "t_slide", "force", "timestep", "friction",
+        "gravity",
+        "wall_angle_deg",
+        "wall_distance",
+        "tip_radius",
+        "b_below",
+        "c_above",
+        "approach",
+        "t_contact",
+        "t_push",
+        "t_slide",
+        "force",
+        "timestep",
+        "friction",
     ):
         _check(_finite(getattr(s, name)), name, getattr(s, name), "a finite number")
-    _check(len(s.link_lengths) == 2 and min(s.link_lengths) > 0 and all(map(_finite, s.link_lengths)),
-           "link_lengths", s.link_lengths, "two finite lengths > 0 [m]")
-    _check(len(s.link_masses) == 2 and min(s.link_masses) > 0 and all(map(_finite, s.link_masses)),
-           "link_masses", s.link_masses, "two finite masses > 0 [kg]")
+    _check(
+        len(s.link_lengths) == 2 and min(s.link_lengths) > 0 and all(map(_finite, s.link_lengths)),
+        "link_lengths",
+        s.link_lengths,
+        "two finite lengths > 0 [m]",
+    )
+    _check(
+        len(s.link_masses) == 2 and min(s.link_masses) > 0 and all(map(_finite, s.link_masses)),
+        "link_masses",
+        s.link_masses,
+        "two finite masses > 0 [kg]",
+    )
     _check(s.gravity >= 0, "gravity", s.gravity, ">= 0 [m/s^2]")
     _check(0.0 < s.wall_angle_deg < 90.0, "wall_angle_deg", s.wall_angle_deg, "in (0, 90) degrees")
     _check(s.tip_radius > 0, "tip_radius", s.tip_radius, "> 0 [m]")
-    _check(s.wall_distance > s.tip_radius, "wall_distance", s.wall_distance,
-           f"> tip_radius = {s.tip_radius} [m]")
+    _check(
+        s.wall_distance > s.tip_radius,
+        "wall_distance",
+        s.wall_distance,
+        f"> tip_radius = {s.tip_radius} [m]",
+    )
     for name in ("t_contact", "t_push", "t_slide"):
         _check(getattr(s, name) > 0, name, getattr(s, name), "a duration > 0 [s]")
     _check(0 < s.timestep <= 0.01, "timestep", s.timestep, "in (0, 0.01] s")
-    _check(s.timestep <= min(s.t_contact, s.t_push, s.t_slide) / 10, "timestep", s.timestep,
-           "at most a tenth of the shortest phase duration")
+    _check(
+        s.timestep <= min(s.t_contact, s.t_push, s.t_slide) / 10,
+        "timestep",
+        s.timestep,
+        "at most a tenth of the shortest phase duration",
+    )
     _check(s.force >= 0, "force", s.force, ">= 0 [N]")
     _check(s.friction >= 0, "friction", s.friction, ">= 0 (0 = frictionless)")
     _check(s.integrator in INTEGRATORS, "integrator", s.integrator, f"one of {INTEGRATORS}")
     _check(s.elbow in ("up", "down"), "elbow", s.elbow, "'up' or 'down'")
-    _check(len(s.solref) == 2 and all(map(_finite, s.solref)) and min(s.solref) > 0,
-           "solref", s.solref, "(timeconst > 0, dampratio > 0)")
-    _check(len(s.solimp) == 5 and all(map(_finite, s.solimp))
-           and 0 < s.solimp[0] <= s.solimp[1] < 1 and s.solimp[2] > 0,
-           "solimp", s.solimp, "(dmin, dmax, width, midpoint, power) with 0 < dmin <= dmax < 1, width > 0")
-    _check(s.solref[0] >= 2 * s.timestep, "solref", s.solref,
-           f"timeconst >= 2 * timestep = {2 * s.timestep} s (MuJoCo's stability limit)")
+    _check(
+        len(s.solref) == 2 and all(map(_finite, s.solref)) and min(s.solref) > 0,
+        "solref",
+        s.solref,
+        "(timeconst > 0, dampratio > 0)",
+    )
+    _check(
+        len(s.solimp) == 5
+        and all(map(_finite, s.solimp))
+        and 0 < s.solimp[0] <= s.solimp[1] < 1
+        and s.solimp[2] > 0,
+        "solimp",
+        s.solimp,
+        "(dmin, dmax, width, midpoint, power) with 0 < dmin <= dmax < 1, width > 0",
+    )
+    _check(
+        s.solref[0] >= 2 * s.timestep,
+        "solref",
+        s.solref,
+        f"timeconst >= 2 * timestep = {2 * s.timestep} s (MuJoCo's stability limit)",
+    )
     if s.force_filter_hz is not None:
-        _check(_finite(s.force_filter_hz) and s.force_filter_hz > 0, "force_filter_hz",
-               s.force_filter_hz, "None or a bandwidth > 0 [Hz]")
+        _check(
+            _finite(s.force_filter_hz) and s.force_filter_hz > 0,
+            "force_filter_hz",
+            s.force_filter_hz,
+            "None or a bandwidth > 0 [Hz]",
+        )
     _check(s.b_below + s.c_above > 0, "c_above", s.c_above, "> -b_below (C must be above B)")
-    _check(s.approach > 0, "approach", s.approach,
-           "> 0 [m]: A must be on the robot's side of the wall, or the path crosses it before B")
+    _check(
+        s.approach > 0,
+        "approach",
+        s.approach,
+        "> 0 [m]: A must be on the robot's side of the wall, or the path crosses it before B",
+    )
     # Reach: every path point strictly inside the annulus |L1 - L2| < |p| < L1 + L2, away from the
     # singular boundary (a straight segment is farthest from joint 1 at an end, nearest anywhere).
     l1, l2 = s.link_lengths
     r_min, r_max = abs(l1 - l2) + 0.05, l1 + l2 - 0.05
     points = {"A": s.point_a, "B": s.point_b, "C": s.point_c}
     for label, p in points.items():
-        _check(float(np.linalg.norm(p)) < r_max, f"point {label}", p.round(4).tolist(),
-               f"within reach: |p| < L1 + L2 - 0.05 = {r_max:.3f} m")
+        _check(
+            float(np.linalg.norm(p)) < r_max,
+            f"point {label}",
+            p.round(4).tolist(),
+            f"within reach: |p| < L1 + L2 - 0.05 = {r_max:.3f} m",
+        )
     for (la, pa), (lb, pb) in (
         (("A", points["A"]), ("B", points["B"])),
         (("B", points["B"]), ("C", points["C"])),
     ):
         d = _segment_distance_to_origin(pa, pb)
-        _check(d > r_min, f"path {la}->{lb}", round(d, 4),
-               f"must keep |p| > |L1 - L2| + 0.05 = {r_min:.3f} m from joint 1 (singularity)")
+        _check(
+            d > r_min,
+            f"path {la}->{lb}",
+            round(d, 4),
+            f"must keep |p| > |L1 - L2| + 0.05 = {r_min:.3f} m from joint 1 (singularity)",
+        )
 
 
 def _segment_distance_to_origin(a: np.ndarray, b: np.ndarray) -> float:

@@ -73,8 +73,9 @@ def test_records_of_the_best(scenario):
 
 def test_force_filter_applies_in_batch_too():
     s = Scenario(force_filter_hz=20.0)
-    np.testing.assert_allclose(evaluate([[25.0, 3.0, 0.0]], s), [simulate((25, 3, 0), s).f_obj],
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        evaluate([[25.0, 3.0, 0.0]], s), [simulate((25, 3, 0), s).f_obj], rtol=1e-9
+    )
 
 
 @pytest.mark.parametrize(

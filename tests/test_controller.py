@@ -23,9 +23,17 @@ def _hold_reference(scenario, force: float, n: int) -> Reference:
     b = scenario.point_b
     q = scenario.inverse_kinematics(b)
     z = np.zeros((n, 2))
-    return Reference(t=np.arange(n) * scenario.timestep, x=np.tile(b, (n, 1)), xdot=z, xddot=z,
-                     force=np.full(n, force), normal=ref.normal, q=np.tile(q, (n, 1)), qdot=z,
-                     qddot=z)
+    return Reference(
+        t=np.arange(n) * scenario.timestep,
+        x=np.tile(b, (n, 1)),
+        xdot=z,
+        xddot=z,
+        force=np.full(n, force),
+        normal=ref.normal,
+        q=np.tile(q, (n, 1)),
+        qdot=z,
+        qddot=z,
+    )
 
 
 @pytest.mark.parametrize("force", [10.0, 50.0, 80.0])
@@ -108,8 +116,12 @@ def test_torque_is_jt_f_plus_feedforward(model, scenario):
     jac = np.zeros((3, 2))
     mujoco.mj_jacSite(model, data, jac, None, model.site("tip").id)
     x = scenario.forward_kinematics(data.qpos)
-    f = (gains.k * (ref.x[k] - x) + gains.b * (ref.xdot[k] - jac[:2] @ data.qvel)
-         + gains.i * np.array([0.01, -0.02]) + ref.force[k] * ref.normal)
+    f = (
+        gains.k * (ref.x[k] - x)
+        + gains.b * (ref.xdot[k] - jac[:2] @ data.qvel)
+        + gains.i * np.array([0.01, -0.02])
+        + ref.force[k] * ref.normal
+    )
     bias_at_rest = mujoco.MjData(model)
     bias_at_rest.qpos[:] = data.qpos
     mujoco.mj_forward(model, bias_at_rest)

@@ -13,8 +13,15 @@ def test_valid_gains():
     assert GAIN_BOUNDS == ((0.0, 30.0), (0.0, 5.0), (0.0, 5.0))
 
 
-@pytest.mark.parametrize(("args", "name"), [((-1, 3, 0), "k"), ((25, float("nan"), 0), "b"),
-                                            ((25, 3, float("inf")), "i"), (("x", 3, 0), "k")])
+@pytest.mark.parametrize(
+    ("args", "name"),
+    [
+        ((-1, 3, 0), "k"),
+        ((25, float("nan"), 0), "b"),
+        ((25, 3, float("inf")), "i"),
+        (("x", 3, 0), "k"),
+    ],
+)
 def test_bad_gain_names_it(args, name):
     with pytest.raises(InvalidParameterError, match=rf"^{name}="):
         ImpedanceGains(*args)

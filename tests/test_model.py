@@ -49,13 +49,20 @@ def test_inverse_dynamics_matches_eq6(model):
     rng = np.random.default_rng(0)
     for _ in range(200):
         q, qd, qdd = rng.uniform(-np.pi, np.pi, 2), rng.normal(0, 3, 2), rng.normal(0, 10, 2)
-        np.testing.assert_allclose(_inverse(model, q, qd, qdd), eq6_torques(q, qd, qdd),
-                                   rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(
+            _inverse(model, q, qd, qdd), eq6_torques(q, qd, qdd), rtol=1e-9, atol=1e-9
+        )
 
 
 def test_inverse_dynamics_matches_eq6_for_other_links():
-    s = Scenario(link_lengths=(0.8, 0.6), link_masses=(3.0, 2.0), wall_distance=0.9, b_below=0.1,
-                 c_above=0.3, approach=0.3)
+    s = Scenario(
+        link_lengths=(0.8, 0.6),
+        link_masses=(3.0, 2.0),
+        wall_distance=0.9,
+        b_below=0.1,
+        c_above=0.3,
+        approach=0.3,
+    )
     model = make_model(s)
     rng = np.random.default_rng(1)
     for _ in range(50):
@@ -63,7 +70,8 @@ def test_inverse_dynamics_matches_eq6_for_other_links():
         np.testing.assert_allclose(
             _inverse(model, q, qd, qdd),
             eq6_torques(q, qd, qdd, 0.8, 0.6, 3.0, 2.0),
-            rtol=1e-9, atol=1e-9,
+            rtol=1e-9,
+            atol=1e-9,
         )
 
 
@@ -92,8 +100,9 @@ def test_tip_site_is_eq8(model, scenario):
     for _ in range(20):
         d.qpos[:] = rng.uniform(-np.pi, np.pi, 2)
         mujoco.mj_fwdPosition(model, d)
-        np.testing.assert_allclose(d.site("tip").xpos[:2], scenario.forward_kinematics(d.qpos),
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            d.site("tip").xpos[:2], scenario.forward_kinematics(d.qpos), atol=1e-12
+        )
         jac = np.zeros((3, 2))
         mujoco.mj_jacSite(model, d, jac, None, model.site("tip").id)
         np.testing.assert_allclose(jac[:2], scenario.jacobian(d.qpos), atol=1e-12)
@@ -111,12 +120,16 @@ def test_only_tip_and_wall_collide(model):
 def test_wall_face_is_the_scenario_plane(model, scenario):
     """A tip centre on the contact line is at distance 0 from the wall; 1 mm out is 1 mm away."""
     d = mujoco.MjData(model)
-    for p, expected in ((scenario.point_b, 0.0), (scenario.point_c, 0.0),
-                        (scenario.point_b - 1e-3 * scenario.normal, 1e-3)):
+    for p, expected in (
+        (scenario.point_b, 0.0),
+        (scenario.point_c, 0.0),
+        (scenario.point_b - 1e-3 * scenario.normal, 1e-3),
+    ):
         d.qpos[:] = scenario.inverse_kinematics(p)
         mujoco.mj_kinematics(model, d)
-        dist = mujoco.mj_geomDistance(model, d, model.geom("tip").id, model.geom("wall").id,
-                                      0.1, None)
+        dist = mujoco.mj_geomDistance(
+            model, d, model.geom("tip").id, model.geom("wall").id, 0.1, None
+        )
         assert dist == pytest.approx(expected, abs=1e-9)
 
 

@@ -42,7 +42,7 @@ def test_computed_torque_touches_at_5s(scenario):
 
 def test_f_obj_is_eq12_on_the_window(initial):
     tr = initial
-    k1 = int(round(tr.t1 / tr.scenario.timestep))
+    k1 = round(tr.t1 / tr.scenario.timestep)
     assert tr.in_contact[k1] and not tr.in_contact[:k1].any()
     pos, force = integrand(tr.x_d, tr.x, tr.fn, tr.f_d)
     assert tr.f_obj == pytest.approx(1e-3 * (pos[k1:].sum() + force[k1:].sum()), rel=1e-12)

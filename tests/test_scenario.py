@@ -20,8 +20,11 @@ def test_wall_geometry(scenario):
 
 def test_desired_path_hits_the_waypoints_at_rest(scenario):
     x, v, a = scenario.desired_tip(np.array([0.0, 5.0, 6.0, 7.0, 12.0]))
-    np.testing.assert_allclose(x, [scenario.point_a, scenario.point_b, scenario.point_b,
-                                   scenario.point_b, scenario.point_c], atol=1e-12)
+    np.testing.assert_allclose(
+        x,
+        [scenario.point_a, scenario.point_b, scenario.point_b, scenario.point_b, scenario.point_c],
+        atol=1e-12,
+    )
     np.testing.assert_allclose(v, 0.0, atol=1e-12)
     np.testing.assert_allclose(a, 0.0, atol=1e-12)
 
@@ -34,8 +37,9 @@ def test_force_ramp(scenario):
 
 
 def test_phase(scenario):
-    np.testing.assert_array_equal(scenario.phase(np.array([0.0, 4.99, 5.0, 6.99, 7.0, 11.9])),
-                                  [0, 0, 1, 1, 2, 2])
+    np.testing.assert_array_equal(
+        scenario.phase(np.array([0.0, 4.99, 5.0, 6.99, 7.0, 11.9])), [0, 0, 1, 1, 2, 2]
+    )
 
 
 def test_path_never_crosses_the_wall_before_b(scenario):
@@ -103,6 +107,9 @@ def test_bad_scenarios_name_the_field(changes, field):
 def test_to_dict_round_trips_fields(scenario):
     d = scenario.to_dict()
     assert d["wall_angle_deg"] == 65.0 and d["force"] == 50.0 and d["t_end"] == 12.0
-    fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()
-              if k in Scenario.__dataclass_fields__}
+    fields = {
+        k: (tuple(v) if isinstance(v, list) else v)
+        for k, v in d.items()
+        if k in Scenario.__dataclass_fields__
+    }
     assert Scenario(**fields) == scenario

@@ -1,0 +1,82 @@
+"""How close evaluate() gets to MuJoCo's own stepping cost, side by side in one run.
+
+Prints, on the default scenario:
+  bare      mj_step(m, d, nstep) in C with fixed controls on the compiled twin (the limit)
+  evaluate  per simulated step on 1 thread and on all threads (a population of --batch gains)
+  python    the reference controller (simulate) per simulated step
+and the ratios against the issue's targets.
+
+    python benchmarks/rollout.py [--batch 32] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import mujoco
+import numpy as np
+
+from envs import Scenario, evaluate, simulate
+from envs.batch import _twin
+
+
+def best_of(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batch", type=int, default=32, help="candidates per evaluate call")
+    parser.add_argument("--repeat", type=int, default=3, help="best of this many runs")
+    args = parser.parse_args()
+    if args.batch < 1 or args.repeat < 1:
+        parser.error("--batch and --repeat must be >= 1")
+
+    scenario = Scenario()
+    n = scenario.n_steps
+    threads = len(os.sched_getaffinity(0))
+    gains = np.random.default_rng(0).uniform([10, 1, 0], [30, 5, 5], size=(args.batch, 3))
+    evaluate(gains[:2], threads=1)  # compile and cache the twin
+
+    twin = _twin(scenario, "gravity")
+    data = mujoco.MjData(twin.model)
+
+    def bare() -> None:
+        mujoco.mj_setState(twin.model, data, twin.state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        data.ctrl[:] = twin.control[0, n // 2]
+        mujoco.mj_step(twin.model, data, n)
+
+    t_bare = best_of(bare, args.repeat * 5) / n
+    t_one = best_of(lambda: evaluate(gains, threads=1), args.repeat) / (n * len(gains))
+    t_all = best_of(lambda: evaluate(gains, threads=threads), args.repeat) / (n * len(gains))
+    t_py = best_of(lambda: simulate(gains[0]), args.repeat) / n
+
+    print(
+        f"mujoco {mujoco.__version__}, numpy {np.__version__}, python {platform.python_version()}, "
+        f"{threads} threads, batch {len(gains)}, {n} steps per rollout"
+    )
+    print(f"{'what':<34}{'us/step':>10}{'ms/rollout':>12}")
+    for label, t in (
+        ("bare mj_step (C loop, limit)", t_bare),
+        ("evaluate, 1 thread", t_one),
+        (f"evaluate, {threads} threads", t_all),
+        ("python reference (simulate)", t_py),
+    ):
+        print(f"{label:<34}{t * 1e6:>10.2f}{t * n * 1e3:>12.1f}")
+    print()
+    print(f"evaluate 1 thread / bare           {t_one / t_bare:6.2f}x   (target <= 1.10)")
+    print(f"throughput {threads} threads / 1 thread   {t_one / t_all:6.2f}x   (target >= 1.80)")
+    print(f"python reference / evaluate all    {t_py / t_all:6.2f}x   (target >= 6)")
+    print(f"18243 evaluations (the paper's budget) at {threads} threads: {18243 * n * t_all:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
