@@ -4,9 +4,9 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import pytest  # noqa: E402
+import pytest
 
-from envs import Scenario, make_model  # noqa: E402
+from envs import Scenario, make_model
 
 
 @pytest.fixture(scope="session")
