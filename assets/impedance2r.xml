@@ -40,9 +40,12 @@
     <camera name="side" pos="0.45 0.55 3.4" mode="fixed"/>
     <site name="base" pos="0 0 0" size="0.015" rgba="0.1 0.1 0.1 1"/>
 
-    <!-- The wall: its face is the plane n.x = wall_distance; pose set from the scenario. -->
-    <geom name="wall" type="box" size="0.025 0.9 0.12" contype="0" conaffinity="1"
-          rgba="0.75 0.55 0.30 0.9"/>
+    <!-- The wall: its face is the line n.x = wall_distance; poses set from the scenario.
+         Collision uses a half-space (plane: the cheapest sphere collision, a fifth of the step);
+         the box only draws it, since the camera sees the plane edge-on. -->
+    <geom name="wall" type="plane" size="0.9 0.12 0.05" contype="0" conaffinity="1" group="3"
+          rgba="0.75 0.55 0.30 0"/>
+    <geom name="wall_visual" type="box" size="0.025 0.9 0.12" rgba="0.75 0.55 0.30 0.9"/>
 
     <body name="link1" gravcomp="0">
       <joint name="shoulder" type="hinge" axis="0 0 1"/>

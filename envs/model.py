@@ -23,6 +23,7 @@ _INTEGRATORS = {
 TIP_SITE = "tip"
 TIP_GEOM = "tip"
 WALL_GEOM = "wall"
+WALL_VISUAL_GEOM = "wall_visual"
 MOTORS = ("shoulder", "elbow")
 IMPEDANCE_ACTUATORS = ("impedance_x", "impedance_y")
 
@@ -63,18 +64,26 @@ def make_spec(
     tip.pos = site.pos = [l2, 0.0, 0.0]
     tip.size = [s.tip_radius, 0.0, 0.0]
 
-    wall = spec.geom(WALL_GEOM)
-    half_thickness, half_length = wall.size[0], wall.size[1]
-    mid = 0.5 * (s.c_above - s.b_below)  # centre the slab on the B-C stretch
+    # Visual slab behind the face, centred on the B-C stretch.
+    visual = spec.geom(WALL_VISUAL_GEOM)
+    half_thickness = visual.size[0]
+    half_length = max(visual.size[1], 0.5 * (s.b_below + s.c_above) + 0.3)
+    mid = 0.5 * (s.c_above - s.b_below)
     centre = (s.wall_distance + half_thickness) * s.normal + mid * s.tangent
-    wall.pos = [centre[0], centre[1], 0.0]
+    visual.pos = [centre[0], centre[1], 0.0]
     half_angle = 0.5 * math.radians(90.0 - s.wall_angle_deg)
-    wall.quat = [math.cos(half_angle), 0.0, 0.0, math.sin(half_angle)]
-    wall.size = [
-        half_thickness,
-        max(half_length, 0.5 * (s.b_below + s.c_above) + 0.3),
-        wall.size[2],
-    ]
+    visual.quat = [math.cos(half_angle), 0.0, 0.0, math.sin(half_angle)]
+    visual.size = [half_thickness, half_length, visual.size[2]]
+    # Collision half-space: local z (its outward normal) = -n, local x = t, local y = -z_world.
+    wall = spec.geom(WALL_GEOM)
+    face = s.wall_distance * s.normal + mid * s.tangent
+    wall.pos = [face[0], face[1], 0.0]
+    t, n = s.tangent, s.normal
+    rot = np.array([[t[0], 0.0, -n[0]], [t[1], 0.0, -n[1]], [0.0, -1.0, 0.0]])
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rot.reshape(-1))
+    wall.quat = quat.tolist()
+    wall.size = [half_length, visual.size[2], wall.size[2]]
 
     for geom in (tip, wall):
         geom.solref = list(s.solref)
