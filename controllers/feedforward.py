@@ -43,6 +43,22 @@ def gravity_torque(model: mujoco.MjModel, data: mujoco.MjData, jac: np.ndarray) 
     return -model.body_subtreemass[1] * (jac.T @ model.opt.gravity)
 
 
+def mass_times(model: mujoco.MjModel, mass: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """M(q) v from MuJoCo's sparse lower-triangular mass matrix ``mjData.M``.
+
+    Works on a leading batch axis too (``mass`` (..., nM), ``v`` (..., nv)); the reference
+    controller and the batched fallback share it so that both sum in the same order.
+    """
+    out = np.zeros((*np.broadcast_shapes(mass.shape[:-1], v.shape[:-1]), model.nv))
+    for i in range(model.nv):
+        for adr in range(model.M_rowadr[i], model.M_rowadr[i] + model.M_rownnz[i]):
+            j = model.M_colind[adr]
+            out[..., i] += mass[..., adr] * v[..., j]
+            if j != i:
+                out[..., j] += mass[..., adr] * v[..., i]
+    return out
+
+
 def desired_torques(model: mujoco.MjModel, reference: Reference) -> np.ndarray:
     """Inverse dynamics along the desired joint path with contacts disabled, shape (N, nv).
 

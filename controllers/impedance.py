@@ -16,7 +16,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from controllers.feedforward import check_feedforward, desired_torques, gravity_torque
+from controllers.feedforward import (
+    check_feedforward,
+    desired_torques,
+    gravity_torque,
+    mass_times,
+)
 from controllers.gains import ImpedanceGains
 from controllers.reference import Reference
 
@@ -48,7 +53,6 @@ class ImpedanceController:
         self._site = model.site(site).id
         self._jac = np.zeros((3, model.nv))
         self._scratch = np.zeros((3, model.nv))
-        self._mqdd = np.zeros(model.nv)
         self._dt = reference.dt
         # Python floats: for 2-vectors, scalar arithmetic is several times faster than numpy.
         self._x_d = reference.x.tolist()
@@ -110,6 +114,6 @@ class ImpedanceController:
         if mode == "bias":
             return tuple(data.qfrc_bias.tolist())
         if mode == "computed_torque":
-            mujoco.mj_mulM(self.model, data, self._mqdd, self.reference.qddot[k])
-            return tuple((self._mqdd + data.qfrc_bias).tolist())
+            mqdd = mass_times(self.model, data.M, self.reference.qddot[k])
+            return tuple((mqdd + data.qfrc_bias).tolist())
         return self._tau_desired[k]

@@ -14,8 +14,9 @@ The impedance law is compiled into the model, so a whole rollout is open-loop co
   candidates in one threaded ``Rollout`` call; x and Fn come from sensors.
 
 ``"bias"`` and ``"computed_torque"`` need the state inside the law (qfrc_bias, M(q)), which no
-actuator can express; they fall back to the Python reference controller, one rollout after the
-other (about 6x slower, and not threaded because of the GIL).
+actuator can express; they fall back to the same law vectorised in numpy over all candidates,
+stepped together by ``mujoco.batch`` (Python runs once per step for the whole batch: slower
+than the compiled path, much faster than one reference rollout after the other).
 
 Every candidate runs on its own ``MjData`` from the same initial state, so its result does not
 depend on its position in the batch, the batch size or the thread count.
@@ -30,16 +31,16 @@ import os
 from dataclasses import dataclass
 
 import mujoco
+import mujoco.batch
 import mujoco.rollout
 import numpy as np
 
-from controllers.feedforward import check_feedforward, desired_torques
+from controllers.feedforward import check_feedforward, desired_torques, mass_times
 from controllers.gains import validate_gain_batch
 from envs.health import MAX_JOINT_SPEED
 from envs.metrics import SETTLE, force_band, max_position_error
 from envs.model import IMPEDANCE_ACTUATORS, MOTORS, initial_state, make_model, sensor_slice
 from envs.objective import filter_force, objective
-from envs.rollout import simulate
 from envs.scenario import Scenario
 
 COMPILED_MODES: tuple[str, ...] = ("gravity", "desired")
@@ -108,7 +109,7 @@ def evaluate(
     if feedforward in COMPILED_MODES:
         f, kept = _evaluate_compiled(batch, scenario, feedforward, threads, records)
     else:
-        f, kept = _evaluate_python(batch, scenario, feedforward, records)
+        f, kept = _evaluate_lockstep(batch, scenario, feedforward, threads, records)
     if records == 0:
         return f
     return f, sorted(kept, key=lambda r: r.f_obj)[:records]
@@ -242,17 +243,99 @@ def _worth_keeping(kept: list[CandidateRecord], value: float, records: int) -> b
     return False
 
 
-def _evaluate_python(
-    batch: np.ndarray, scenario: Scenario, feedforward: str, records: int
+def _evaluate_lockstep(
+    batch: np.ndarray, scenario: Scenario, feedforward: str, threads: int, records: int
 ) -> tuple[np.ndarray, list[CandidateRecord]]:
+    """The reference law vectorised over candidates, all stepped together by ``mujoco.batch``.
+
+    Each step computes, for every candidate at once and with the same floating-point
+    operations as ``ImpedanceController.torque``, the tip Jacobian (MuJoCo's own formula from
+    ``cdof`` and ``subtree_com``), the force of Eq. 7 + 11 and the feedforward, so the result
+    is bit-identical to ``simulate``.
+    """
     model = make_model(scenario)
-    f = np.empty(len(batch))
+    ref = scenario.reference()
+    n, dt, nsim = ref.n, scenario.timestep, len(batch)
+    sim = mujoco.batch.Batch(model, nsim=nsim, nthread=threads, persistent=True)
+    qpos, qvel, ctrl = sim.bind("qpos"), sim.bind("qvel"), sim.bind("ctrl")
+    site_xpos, cdof, subtree_com = sim.bind("site_xpos"), sim.bind("cdof"), sim.bind("subtree_com")
+    qfrc_bias, mass, clock, sd = (
+        sim.bind("qfrc_bias"),
+        sim.bind("M"),
+        sim.bind("time"),
+        sim.bind("sensordata"),
+    )
+    sim.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+    qpos[:] = scenario.initial_qpos()
+    sim.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
+
+    site = model.site("tip").id
+    root = int(model.body_rootid[model.site_bodyid[site]])
+    dofs = _dof_chain(model, int(model.site_bodyid[site]))
+    motors = [int(model.actuator_ctrladr[model.actuator(name).id]) for name in MOTORS]
+    kk, bb, ii = (batch[:, j : j + 1].copy() for j in range(3))  # (nsim, 1): broadcast on x, y
+    push = ref.force_vector
+    integral = np.zeros((nsim, 2))
+    x = np.empty((nsim, n, 2))
+    found, fn = np.empty((nsim, n)), np.empty((nsim, n))
+    contact = sensor_slice(model, "wall_contact").start
+    alive = np.ones(nsim, bool)
+    for k in range(n):
+        p = site_xpos[:, site]  # (nsim, 3)
+        # mj_jac, for all dofs at once: cdof_lin + cdof_ang x (point - subtree_com[root])
+        o = p - subtree_com[:, root]
+        ang, lin = cdof[:, dofs, 0:3], cdof[:, dofs, 3:6]  # (nsim, ndof, 3)
+        o0, o1, o2 = o[:, 0:1], o[:, 1:2], o[:, 2:3]
+        jx = lin[..., 0] + (ang[..., 1] * o2 - ang[..., 2] * o1)  # (nsim, ndof): row x of J
+        jy = lin[..., 1] + (ang[..., 2] * o0 - ang[..., 0] * o2)
+        w0, w1 = qvel[:, 0:1], qvel[:, 1:2]
+        xdot = np.concatenate(
+            [jx[:, 0:1] * w0 + jx[:, 1:2] * w1, jy[:, 0:1] * w0 + jy[:, 1:2] * w1], axis=1
+        )
+        e = ref.x[k] - p[:, :2]
+        force = kk * e + bb * (ref.xdot[k] - xdot) + ii * integral + push[k]
+        integral = integral + e * dt
+        if feedforward == "bias":
+            ff = qfrc_bias
+        else:  # computed_torque
+            ff = mass_times(model, mass, ref.qddot[k]) + qfrc_bias
+        x[:, k] = p[:, :2]
+        ctrl[:, motors] = jx * force[:, 0:1] + jy * force[:, 1:2] + ff
+        sim.step(stage=mujoco.mjtStage.mjSTAGE_VEL)
+        found[:, k], fn[:, k] = sd[:, contact], sd[:, contact + 1]
+        if k % 50 == 49 or k == n - 1:
+            alive &= np.abs(clock - (k + 1) * dt) <= 1e-9 + 1e-9 * (k + 1) * dt
+            alive &= np.all(np.isfinite(qvel), axis=1) & np.all(np.isfinite(qpos), axis=1)
+            alive &= np.max(np.abs(np.nan_to_num(qvel, nan=np.inf)), axis=1) <= MAX_JOINT_SPEED
+    f = np.empty(nsim)
     kept: list[CandidateRecord] = []
-    for j, gains in enumerate(batch):
-        tr = simulate(gains, scenario, feedforward=feedforward, model=model)
-        f[j] = tr.f_obj
-        if records and _worth_keeping(kept, tr.f_obj, records):
+    for j in range(nsim):
+        fn_j = filter_force(fn[j], dt, scenario.force_filter_hz)
+        if alive[j]:
+            value, k1 = objective(ref.x, x[j], fn_j, ref.force, found[j] > 0, dt)
+        else:
+            value, k1 = math.inf, None
+        f[j] = value
+        if records and _worth_keeping(kept, value, records):
             kept.append(
-                CandidateRecord(gains.copy(), tr.f_obj, tr.fn, tr.x, tr.t1, tr.diverged, scenario)
+                CandidateRecord(
+                    batch[j].copy(),
+                    value,
+                    fn_j.copy(),
+                    x[j].copy(),
+                    None if k1 is None else float(ref.t[k1]),
+                    not alive[j],
+                    scenario,
+                )
             )
     return f, kept
+
+
+def _dof_chain(model: mujoco.MjModel, body: int) -> list[int]:
+    """The dofs that move ``body``, root first (the columns mj_jac fills)."""
+    dofs = []
+    while body > 0:
+        start, num = int(model.body_dofadr[body]), int(model.body_dofnum[body])
+        dofs[:0] = range(start, start + num)
+        body = int(model.body_parentid[body])
+    return dofs

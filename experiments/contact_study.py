@@ -35,8 +35,9 @@ VARIANTS: dict[str, dict] = {
     "integrator implicitfast": {"integrator": "implicitfast"},
     "force sensor 50 Hz low-pass": {"force_filter_hz": 50.0},
 }
-GRID = np.array(list(itertools.product([10, 15, 20, 25, 30], [1, 2, 3, 4, 5], [0, 1, 2.5, 5])),
-                float)
+GRID = np.array(
+    list(itertools.product([10, 15, 20, 25, 30], [1, 2, 3, 4, 5], [0, 1, 2.5, 5])), float
+)
 NAMED = {
     "paper initial (25, 3, 0)": PAPER_INITIAL.as_array(),
     "paper optimum (25.10, 2.417, 0.541)": PAPER_OPTIMUM.as_array(),
@@ -48,8 +49,7 @@ def run(threads: int | None) -> str:
     rows = []
     for label, changes in VARIANTS.items():
         scenario = Scenario(**changes)
-        named, recs = evaluate(np.array(list(NAMED.values())), scenario, threads=threads,
-                               records=3)
+        named, recs = evaluate(np.array(list(NAMED.values())), scenario, threads=threads, records=3)
         band = next(r for r in recs if np.array_equal(r.gains, NAMED["(30, 5, 0)"])).force_band()
         grid = evaluate(GRID, scenario, threads=threads)
         best = GRID[int(np.argmin(grid))]
@@ -82,20 +82,28 @@ def decomposition() -> str:
         "force ramp at B, 5 to 7 s": w & (tr.t >= 5.0) & (tr.t < 7.0),
         "slide B -> C, 7 to 12 s": w & (tr.t >= 7.0),
     }
-    lines = ["| part of the window | position term | force term | share of f_obj |",
-             "|---|---|---|---|"]
+    lines = [
+        "| part of the window | position term | force term | share of f_obj |",
+        "|---|---|---|---|",
+    ]
     for label, m in parts.items():
         p, f = dt * pos[m].sum(), dt * force[m].sum()
         lines.append(f"| {label} | {p:.4f} | {f:.4f} | {(p + f) / tr.f_obj * 100:.1f} % |")
-    lines.append(f"| total (t1 = {tr.t1:.3f} s) | {dt * pos[w].sum():.4f} | "
-                 f"{dt * force[w].sum():.4f} | f_obj = {tr.f_obj:.4f} |")
+    lines.append(
+        f"| total (t1 = {tr.t1:.3f} s) | {dt * pos[w].sum():.4f} | "
+        f"{dt * force[w].sum():.4f} | f_obj = {tr.f_obj:.4f} |"
+    )
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("docs/contact_study.md"),
-                        help="Markdown file to write (default: docs/contact_study.md)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("docs/contact_study.md"),
+        help="Markdown file to write (default: docs/contact_study.md)",
+    )
     parser.add_argument("--threads", type=int, default=None, help="worker threads (default all)")
     args = parser.parse_args(argv)
     if args.threads is not None and args.threads < 1:

@@ -1,0 +1,420 @@
+"""Reproduce Erdemir & Kalyoncu's optimal impedance control study in MuJoCo, end to end.
+
+    python -m experiments.reproduce_paper [--quick] [--evals N] [--seed S] [--threads T]
+        [--out DIR] [--feedforward MODE] [--ablation-evals N] [--no-video] [--resume]
+        [--stop-after CYCLES]
+
+1. Baseline: one rollout at the paper's initial gains (25, 3, 0).
+2. The Bees Algorithm (Table 1) over batched rollouts from those gains, with the paper's
+   budget of 18243 evaluations; every cycle is appended to ``DIR/checkpoint.jsonl``.
+3. The best gains rolled out again through the reference controller (same f_obj), and the
+   paper's own optimum evaluated in our scenario.
+4. An ablation over the feedforward modes (initial gains and a short optimisation each).
+5. ``results.json``, ``report.md``, Fig. 5-9 as PNG and ``best.mp4`` in DIR.
+
+Ctrl-C (or --stop-after) writes partial results and a report marked partial; --resume goes
+on from the checkpoint and ends with exactly the result of an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from tqdm import tqdm
+
+import bees
+from controllers import (
+    FEEDFORWARD_MODES,
+    GAIN_BOUNDS,
+    PAPER_INITIAL,
+    PAPER_OPTIMUM,
+    ImpedanceGains,
+)
+from envs import Scenario, evaluate, simulate
+from experiments import figures, report
+from experiments.io import Checkpoint, write_json
+
+PAPER = {
+    "initial": {"k": 25.0, "b": 3.0, "i": 0.0, "f_obj": 11.09625654},
+    "best": {"k": 25.10477514, "b": 2.416703157, "i": 0.541278214, "f_obj": 4.771782226},
+    "reduction": 0.57,
+    "evaluations": 18243,
+    "force_band_N": [49.5, 50.8],
+}
+#: Table 1 of the paper.
+TABLE1 = {"n": 10, "m": 7, "e": 4, "nep": 5, "nsp": 3, "ngh": 0.1}
+PAPER_EVALS = 18243
+QUICK = {"evals": 330, "ablation_evals": 42}
+DEFAULT_ABLATION_EVALS = 106  # the initial population and 3 cycles
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The validated command line."""
+
+    evals: int
+    ablation_evals: int
+    seed: int
+    threads: int | None
+    out: Path
+    feedforward: str
+    video: bool
+    resume: bool
+    stop_after: int | None
+    quick: bool
+
+    def header(self) -> dict:
+        """What a checkpoint must agree on to be resumed."""
+        return {
+            "evals": self.evals,
+            "seed": self.seed,
+            "feedforward": self.feedforward,
+            "bees": TABLE1,
+            "bounds": [list(b) for b in GAIN_BOUNDS],
+        }
+
+
+def parse_args(argv: list[str] | None) -> Settings:
+    """Parses and validates the flags; exits with a message naming the bad one."""
+    p = argparse.ArgumentParser(
+        prog="python -m experiments.reproduce_paper",
+        description="Reproduce the paper's Bees-Algorithm tuning of the impedance controller "
+        "in MuJoCo and write results.json, report.md, figures and a video.",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"smoke test: {QUICK['evals']} evaluations, a {QUICK['ablation_evals']}-"
+        "evaluation ablation, a small video (under a minute)",
+    )
+    p.add_argument(
+        "--evals",
+        type=int,
+        default=None,
+        help=f"objective evaluations for the Bees Algorithm (default {PAPER_EVALS}, the paper's)",
+    )
+    p.add_argument(
+        "--ablation-evals",
+        type=int,
+        default=None,
+        help=f"evaluations per feedforward mode in the ablation (default "
+        f"{DEFAULT_ABLATION_EVALS}; 0 = initial gains only)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the optimizer (default 0)")
+    p.add_argument("--threads", type=int, default=None, help="rollout threads (default: all cores)")
+    p.add_argument(
+        "--out", type=Path, default=Path("results"), help="output folder (default results/)"
+    )
+    p.add_argument(
+        "--feedforward",
+        default="gravity",
+        help=f"feedforward torque mode, one of {', '.join(FEEDFORWARD_MODES)} (default gravity)",
+    )
+    p.add_argument("--no-video", action="store_true", help="skip rendering best.mp4")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from DIR/checkpoint.jsonl with the same settings",
+    )
+    p.add_argument(
+        "--stop-after",
+        type=int,
+        default=None,
+        metavar="CYCLES",
+        help="checkpoint and stop after this many cycles (go on later with --resume)",
+    )
+    a = p.parse_args(argv)
+    evals = a.evals if a.evals is not None else (QUICK["evals"] if a.quick else PAPER_EVALS)
+    ablation = (
+        a.ablation_evals
+        if a.ablation_evals is not None
+        else QUICK["ablation_evals"]
+        if a.quick
+        else DEFAULT_ABLATION_EVALS
+    )
+    if evals < TABLE1["n"]:
+        p.error(f"--evals {evals} is invalid: at least {TABLE1['n']} (one initial population)")
+    if ablation != 0 and ablation < TABLE1["n"]:
+        p.error(f"--ablation-evals {ablation} is invalid: 0 or at least {TABLE1['n']}")
+    if a.threads is not None and a.threads < 1:
+        p.error(f"--threads {a.threads} is invalid: at least 1")
+    if a.seed < 0:
+        p.error(f"--seed {a.seed} is invalid: an integer >= 0")
+    if a.feedforward not in FEEDFORWARD_MODES:
+        p.error(
+            f"--feedforward {a.feedforward!r} is invalid: one of {', '.join(FEEDFORWARD_MODES)}"
+        )
+    if a.stop_after is not None and a.stop_after < 0:
+        p.error(f"--stop-after {a.stop_after} is invalid: cycles >= 0")
+    if a.out.exists() and not a.out.is_dir():
+        p.error(f"--out {a.out} is invalid: it exists and is not a folder")
+    if a.resume and not (a.out / "checkpoint.jsonl").is_file():
+        p.error(f"--resume: no checkpoint at {a.out / 'checkpoint.jsonl'}")
+    return Settings(
+        evals,
+        ablation,
+        a.seed,
+        a.threads,
+        a.out,
+        a.feedforward,
+        not a.no_video,
+        a.resume,
+        a.stop_after,
+        a.quick,
+    )
+
+
+class _Stop(Exception):
+    """Raised from the callback to stop after --stop-after cycles."""
+
+
+def optimise(
+    settings: Settings, scenario: Scenario
+) -> tuple[bees.BeesResult | None, dict | None, bool]:
+    """Runs (or resumes) the Bees Algorithm; returns the result, the last state and whether it
+    was cut short (Ctrl-C or --stop-after)."""
+    ckpt = Checkpoint(settings.out / "checkpoint.jsonl")
+    state = None
+    if settings.resume:
+        header, records = ckpt.load()
+        if header != settings.header():
+            raise SystemExit(
+                f"--resume: the checkpoint was made with {header}, not "
+                f"{settings.header()}; rerun without --resume or with those flags"
+            )
+        if records:
+            state = records[-1]["state"]
+    else:
+        ckpt.start(settings.header())
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        return evaluate(x, scenario, feedforward=settings.feedforward, threads=settings.threads)
+
+    last: dict = {"state": state}
+    bar = tqdm(
+        total=settings.evals,
+        unit="eval",
+        desc="Bees",
+        dynamic_ncols=True,
+        initial=0 if state is None else int(state.get("nfev", 0)),
+        file=sys.stderr,
+        disable=None,
+    )
+
+    def callback(res: bees.BeesResult) -> bool:
+        st = res.state_dict()
+        ckpt.append(
+            {
+                "nit": int(res.nit),
+                "nfev": int(res.nfev),
+                "best_f": float(res.fun),
+                "best_x": np.asarray(res.x).tolist(),
+                "state": st,
+            }
+        )
+        last["state"] = st
+        bar.update(int(res.nfev) - bar.n)
+        bar.set_postfix(best=f"{res.fun:.4f}")
+        if settings.stop_after is not None and res.nit >= settings.stop_after:
+            raise _Stop
+        return False
+
+    try:
+        res = bees.minimize(
+            fun,
+            GAIN_BOUNDS,
+            x0=PAPER_INITIAL.as_array(),
+            **TABLE1,
+            max_evals=settings.evals,
+            seed=settings.seed,
+            vectorized=True,
+            callback=callback,
+            state=state,
+        )
+    except (KeyboardInterrupt, _Stop):
+        bar.close()
+        return None, last["state"], True
+    bar.close()
+    return res, last["state"], False
+
+
+def _gains_dict(g: np.ndarray, f: float) -> dict:
+    return {"k": float(g[0]), "b": float(g[1]), "i": float(g[2]), "f_obj": _num(f)}
+
+
+def _num(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def ablation(settings: Settings, scenario: Scenario) -> list[dict]:
+    """f_obj at the initial gains and after a short optimisation, for each feedforward mode."""
+    rows = []
+    for mode in FEEDFORWARD_MODES:
+        t0 = time.perf_counter()
+        initial = simulate(PAPER_INITIAL, scenario, feedforward=mode)
+        row = {
+            "feedforward": mode,
+            "initial_f_obj": _num(initial.f_obj),
+            "initial_force_band_N": _band(initial),
+            "initial_max_position_error_m": _num(initial.max_position_error()),
+            "evaluations": settings.ablation_evals,
+        }
+        if settings.ablation_evals:
+            res = bees.minimize(
+                lambda x, mode=mode: evaluate(
+                    x, scenario, feedforward=mode, threads=settings.threads
+                ),
+                GAIN_BOUNDS,
+                x0=PAPER_INITIAL.as_array(),
+                **TABLE1,
+                max_evals=settings.ablation_evals,
+                seed=settings.seed,
+                vectorized=True,
+            )
+            best = simulate(res.x, scenario, feedforward=mode)
+            row.update(
+                best=_gains_dict(res.x, res.fun),
+                best_force_band_N=_band(best),
+                best_max_position_error_m=_num(best.max_position_error()),
+            )
+        row["wall_time_s"] = time.perf_counter() - t0
+        rows.append(row)
+        print(
+            f"ablation {mode:<16} initial f_obj {initial.f_obj:.5g}"
+            + (f"  optimised {row['best']['f_obj']}" if "best" in row else ""),
+            flush=True,
+        )
+    return rows
+
+
+def _band(tr) -> list[float] | None:
+    return None if tr.diverged else list(tr.force_band())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the study; returns the exit status (0 done, 130 interrupted or stopped)."""
+    settings = parse_args(argv)
+    t_start = time.perf_counter()
+    settings.out.mkdir(parents=True, exist_ok=True)
+    scenario = Scenario()
+    mode = settings.feedforward
+
+    initial = simulate(PAPER_INITIAL, scenario, feedforward=mode)
+    print(f"baseline (25, 3, 0), {mode} feedforward: f_obj = {initial.f_obj:.6g}", flush=True)
+    res, state, partial = optimise(settings, scenario)
+    if partial:
+        if state is None:
+            print("interrupted before the first cycle finished; nothing to report", flush=True)
+            return 130
+        best_x, best_f = np.asarray(state["best_x"], float), float(state["best_f"])
+        history = np.array([[e, math.inf if f is None else f] for e, f in state["history"]])
+        nfev, nit = int(state["nfev"]), int(state["nit"])
+    else:
+        best_x, best_f, history, nfev, nit = res.x, res.fun, res.history, res.nfev, res.nit
+
+    best = simulate(best_x, scenario, feedforward=mode)
+    paper_opt = simulate(PAPER_OPTIMUM, scenario, feedforward=mode)
+    check = abs(best.f_obj - best_f) / max(abs(best_f), 1e-300)
+    print(
+        f"best {np.round(best_x, 5).tolist()}: f_obj {best_f:.6g} (batched), "
+        f"{best.f_obj:.6g} (reference controller, rel. diff {check:.1e})",
+        flush=True,
+    )
+
+    rows = [] if partial else ablation(settings, scenario)
+    figs = figures.all_figures(
+        settings.out, history, initial, best, (PAPER["initial"]["f_obj"], PAPER["best"]["f_obj"])
+    )
+    video = None
+    if settings.video and not partial:
+        video = _render(settings, scenario, best_x)
+
+    results = {
+        "partial": partial,
+        "initial": _gains_dict(PAPER_INITIAL.as_array(), initial.f_obj),
+        "best": _gains_dict(best_x, best_f),
+        "reduction": _num(1.0 - best_f / initial.f_obj),
+        "evaluations": nfev,
+        "budget": settings.evals,
+        "cycles": nit,
+        "seed": settings.seed,
+        "feedforward": mode,
+        "history": [[int(e), float(f)] for e, f in history],
+        "force_band_N": list(best.force_band()),
+        "force_band_settle_s": 0.5,
+        "max_position_error_m": best.max_position_error(),
+        "contact_time_s": best.t1,
+        "reference_check": {
+            "batched_f_obj": best_f,
+            "reference_f_obj": _num(best.f_obj),
+            "relative_difference": check,
+        },
+        "paper_optimum_in_our_scenario": _gains_dict(PAPER_OPTIMUM.as_array(), paper_opt.f_obj)
+        | {"force_band_N": _band(paper_opt)},
+        "initial_force_band_N": _band(initial),
+        "initial_max_position_error_m": initial.max_position_error(),
+        "ablation": rows,
+        "wall_time_s": time.perf_counter() - t_start,
+        "scenario": scenario.to_dict(),
+        "settings": {
+            "evals": settings.evals,
+            "ablation_evals": settings.ablation_evals,
+            "threads": settings.threads,
+            "quick": settings.quick,
+            "bees": TABLE1
+            | {"shrink": bees.DEFAULT_SHRINK, "stlim": bees.DEFAULT_STLIM, "ngh_mode": "relative"},
+            "bounds": [list(b) for b in GAIN_BOUNDS],
+        },
+        "versions": {
+            "mujoco": mujoco.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
+        "paper": PAPER,
+        "figures": {k: p.name for k, p in figs.items()},
+        "video": video.name if video else None,
+    }
+    write_json(settings.out / "results.json", results)
+    report.write(settings.out / "report.md", results)
+    status = "PARTIAL (interrupted)" if partial else "done"
+    print(
+        f"{status}: f_obj {initial.f_obj:.4f} -> {best_f:.4f} "
+        f"({(1 - best_f / initial.f_obj) * 100:.1f} %), {nfev} evaluations, "
+        f"{results['wall_time_s']:.0f} s; wrote {settings.out / 'results.json'}, "
+        f"{settings.out / 'report.md'}",
+        flush=True,
+    )
+    return 130 if partial else 0
+
+
+def _render(settings: Settings, scenario: Scenario, gains: np.ndarray) -> Path | None:
+    try:
+        from envs.video import record_episode
+    except ImportError as err:  # rendering stack missing: results stand without the video
+        print(f"video skipped: {err}", flush=True)
+        return None
+    size = {"width": 320, "height": 240, "fps": 15} if settings.quick else {}
+    path = record_episode(
+        ImpedanceGains.from_array(gains),
+        settings.out / "best.mp4",
+        scenario=scenario,
+        feedforward=settings.feedforward,
+        **size,
+    )
+    print(f"video: {path}", flush=True)
+    return Path(path)
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:  # a second Ctrl-C while writing the partial results
+        sys.exit(130)

@@ -1,0 +1,114 @@
+"""The main job end to end (--quick), its outputs, resume after an interruption, bad flags."""
+
+import json
+import subprocess
+import sys
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from experiments import reproduce_paper
+from experiments.figures import FIGURES
+
+KEYS = ("initial", "best", "reduction", "evaluations", "cycles", "seed", "history",
+        "force_band_N", "max_position_error_m", "contact_time_s", "wall_time_s", "scenario",
+        "versions", "paper", "ablation", "reference_check")
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick")
+    assert reproduce_paper.main(["--quick", "--no-video", "--out", str(out)]) == 0
+    return out, json.loads((out / "results.json").read_text())
+
+
+def test_results_have_the_keys_and_sane_values(quick):
+    _, r = quick
+    for key in KEYS:
+        assert key in r, key
+    assert not r["partial"]
+    assert 0 < r["best"]["f_obj"] <= r["initial"]["f_obj"]
+    assert r["evaluations"] <= reproduce_paper.QUICK["evals"]
+    assert r["reduction"] == pytest.approx(1 - r["best"]["f_obj"] / r["initial"]["f_obj"])
+    hist = np.array(r["history"])
+    assert np.all(np.diff(hist[:, 1]) <= 0) and hist[-1, 0] == r["evaluations"]
+    assert hist[-1, 1] == r["best"]["f_obj"]
+    assert r["reference_check"]["relative_difference"] < 1e-9
+    lo, hi = r["force_band_N"]
+    assert 40 < lo <= hi < 60
+    assert r["initial"]["f_obj"] == pytest.approx(3.558, rel=0.01)  # docs quote this number
+    assert [row["feedforward"] for row in r["ablation"]] == ["gravity", "bias",
+                                                             "computed_torque", "desired"]
+    assert r["paper"]["best"]["f_obj"] == 4.771782226
+    assert r["versions"]["mujoco"].startswith("4.")
+
+
+def test_every_figure_is_a_non_blank_png_named_in_the_report(quick):
+    out, _ = quick
+    report = (out / "report.md").read_text()
+    for name in FIGURES.values():
+        img = mpimg.imread(out / name)
+        assert img.ndim == 3 and img.shape[0] > 100 and img.shape[1] > 100
+        assert img[..., :3].std() > 0.05, f"{name} looks blank"
+        assert f"]({name})" in report
+    for needle in ("Table 2", "49.5", "Ablation", "Assumptions", "A/B/C"):
+        assert needle in report
+
+
+def test_checkpoint_has_a_line_per_cycle(quick):
+    out, r = quick
+    lines = (out / "checkpoint.jsonl").read_text().splitlines()
+    assert "header" in json.loads(lines[0])
+    assert len(lines) - 1 == r["cycles"] + 1  # the initial population, then every cycle
+
+
+def test_resume_gives_exactly_the_uninterrupted_result(tmp_path):
+    common = ["--evals", "138", "--ablation-evals", "0", "--no-video", "--seed", "3"]
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert reproduce_paper.main([*common, "--out", str(whole)]) == 0
+    assert reproduce_paper.main([*common, "--out", str(cut), "--stop-after", "2"]) == 130
+    partial = json.loads((cut / "results.json").read_text())
+    assert partial["partial"] and partial["evaluations"] < 138
+    assert "PARTIAL" in (cut / "report.md").read_text()
+    assert reproduce_paper.main([*common, "--out", str(cut), "--resume"]) == 0
+    a = json.loads((whole / "results.json").read_text())
+    b = json.loads((cut / "results.json").read_text())
+    for key in ("best", "evaluations", "cycles", "history", "force_band_N"):
+        assert a[key] == b[key], key
+
+
+def test_resume_refuses_other_settings(tmp_path):
+    out = tmp_path / "r"
+    args = ["--evals", "42", "--ablation-evals", "0", "--no-video", "--out", str(out)]
+    assert reproduce_paper.main(args) == 0
+    with pytest.raises(SystemExit, match="checkpoint was made with"):
+        reproduce_paper.main([*args[:-2], "--seed", "9", "--out", str(out), "--resume"])
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--evals", "3"], "--evals"),
+        (["--threads", "0"], "--threads"),
+        (["--feedforward", "magic"], "--feedforward"),
+        (["--seed", "-1"], "--seed"),
+        (["--ablation-evals", "5"], "--ablation-evals"),
+        (["--resume", "--out", "/nonexistent/nowhere"], "--resume"),
+        (["--evals", "many"], "--evals"),
+    ],
+)
+def test_bad_flags_exit_non_zero_with_a_message(flags, message):
+    proc = subprocess.run([sys.executable, "-m", "experiments.reproduce_paper", *flags],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert message in proc.stderr
+
+
+def test_help_explains_every_flag():
+    proc = subprocess.run([sys.executable, "-m", "experiments.reproduce_paper", "--help"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0
+    for flag in ("--quick", "--evals", "--seed", "--threads", "--out", "--feedforward",
+                 "--no-video", "--resume", "--stop-after", "--ablation-evals"):
+        assert flag in proc.stdout
