@@ -3,16 +3,18 @@
 MuJoCo's contact is soft, so every number we build on is checked here against halving the
 timestep (twice), changing the contact's time constant, damping ratio and impedance, the
 integrator, and a force-sensor model. For each variant it reports f_obj at the paper's initial
-gains, the paper's optimum and (30, 5, 0), the force band on B -> C, and the best point of a
-coarse gain grid (does the optimum move?).
+gains, the paper's optimum, (30, 5, 0) and (with ``--results``) the optimum of a
+reproduce_paper run, the force band of the last of these, and the best point of a coarse gain
+grid (does the optimum move?).
 
-    python -m experiments.contact_study [--out docs/contact_study.md] [--threads T]
+    python -m experiments.contact_study [--results results/results.json] [--out FILE]
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import json
 import time
 from pathlib import Path
 
@@ -21,6 +23,7 @@ import numpy as np
 from controllers import PAPER_INITIAL, PAPER_OPTIMUM
 from envs import Scenario, evaluate, simulate
 from envs.objective import integrand
+from experiments.io import write_atomic
 
 VARIANTS: dict[str, dict] = {
     "default (dt 1 ms, solref 0.02 1, solimp 0.9 0.95 0.001)": {},
@@ -35,64 +38,77 @@ VARIANTS: dict[str, dict] = {
     "integrator implicitfast": {"integrator": "implicitfast"},
     "force sensor 50 Hz low-pass": {"force_filter_hz": 50.0},
 }
-GRID = np.array(
-    list(itertools.product([10, 15, 20, 25, 30], [1, 2, 3, 4, 5], [0, 1, 2.5, 5])), float
-)
-NAMED = {
-    "paper initial (25, 3, 0)": PAPER_INITIAL.as_array(),
-    "paper optimum (25.10, 2.417, 0.541)": PAPER_OPTIMUM.as_array(),
-    "(30, 5, 0)": np.array([30.0, 5.0, 0.0]),
-}
+GRID_AXES = ([0, 0.5, 2, 5, 10, 20, 30], [1, 2, 3, 4, 5], [0, 0.5, 2])
+GRID = np.array(list(itertools.product(*GRID_AXES)), float)
 
 
-def run(threads: int | None) -> str:
+def named_gains(results: Path | None) -> dict[str, np.ndarray]:
+    """The gains every variant is evaluated at."""
+    named = {
+        "(25, 3, 0) paper initial": PAPER_INITIAL.as_array(),
+        "(25.10, 2.417, 0.541) paper optimum": PAPER_OPTIMUM.as_array(),
+        "(30, 5, 0)": np.array([30.0, 5.0, 0.0]),
+    }
+    if results is not None:
+        best = json.loads(results.read_text())["best"]
+        g = np.array([best["k"], best["b"], best["i"]])
+        named[f"({g[0]:.3g}, {g[1]:.3g}, {g[2]:.3g}) our optimum"] = g
+    return named
+
+
+def run(named: dict[str, np.ndarray], threads: int | None) -> str:
+    """The table: one row per variant."""
+    gains = np.array(list(named.values()))
+    last = list(named)[-1]
     rows = []
     for label, changes in VARIANTS.items():
         scenario = Scenario(**changes)
-        named, recs = evaluate(np.array(list(NAMED.values())), scenario, threads=threads, records=3)
-        band = next(r for r in recs if np.array_equal(r.gains, NAMED["(30, 5, 0)"])).force_band()
+        f, recs = evaluate(gains, scenario, threads=threads, records=len(gains))
+        band = next(r for r in recs if np.array_equal(r.gains, gains[-1])).force_band()
         grid = evaluate(GRID, scenario, threads=threads)
-        best = GRID[int(np.argmin(grid))]
-        rows.append((label, *named, band, best, float(grid.min())))
-        print(f"{label:<58} " + " ".join(f"{v:8.4f}" for v in named), flush=True)
-    base = rows[0]
+        rows.append((label, f, band, GRID[int(np.argmin(grid))], float(grid.min())))
+        print(f"{label:<58} " + " ".join(f"{v:8.4f}" for v in f), flush=True)
+    base = rows[0][1]
+    head = " | ".join(f"f_obj {name}" for name in named)
     lines = [
-        "| variant | f_obj (25, 3, 0) | f_obj paper optimum | f_obj (30, 5, 0) | Fn band at "
-        "(30, 5, 0) [N] | best of grid (k, b, i) | its f_obj |",
-        "|---|---|---|---|---|---|---|",
+        f"| variant | {head} | Fn band {last} [N] | best of grid (k, b, i) | its f_obj |",
+        "|---" * (len(named) + 4) + "|",
     ]
-    for label, f0, f1, f2, band, best, fbest in rows:
+    for label, f, band, best, fbest in rows:
+        cells = " | ".join(
+            f"{v:.4f} ({(v / b - 1) * 100:+.1f} %)" for v, b in zip(f, base, strict=True)
+        )
         lines.append(
-            f"| {label} | {f0:.4f} ({(f0 / base[1] - 1) * 100:+.1f} %) | "
-            f"{f1:.4f} ({(f1 / base[2] - 1) * 100:+.1f} %) | "
-            f"{f2:.4f} ({(f2 / base[3] - 1) * 100:+.1f} %) | {band[0]:.2f} - {band[1]:.2f} | "
+            f"| {label} | {cells} | {band[0]:.2f} - {band[1]:.2f} | "
             f"({best[0]:g}, {best[1]:g}, {best[2]:g}) | {fbest:.4f} |"
         )
     return "\n".join(lines)
 
 
-def decomposition() -> str:
-    """Where f_obj comes from at the paper's initial gains: impact versus steady pushing."""
-    tr = simulate(PAPER_INITIAL)
-    pos, force = integrand(tr.x_d, tr.x, tr.fn, tr.f_d)
-    w = tr.window()
-    dt = tr.scenario.timestep
-    parts = {
-        "impact, t1 to 5 s (F_d = 0)": w & (tr.t < 5.0),
-        "force ramp at B, 5 to 7 s": w & (tr.t >= 5.0) & (tr.t < 7.0),
-        "slide B -> C, 7 to 12 s": w & (tr.t >= 7.0),
-    }
+def decomposition(gains: dict[str, np.ndarray]) -> str:
+    """Where f_obj comes from: impact, force ramp and slide; position and force terms."""
     lines = [
-        "| part of the window | position term | force term | share of f_obj |",
-        "|---|---|---|---|",
+        "| gains | part of the window | position term [m^2 s] | force term [N^2 s] | share |",
+        "|---|---|---|---|---|",
     ]
-    for label, m in parts.items():
-        p, f = dt * pos[m].sum(), dt * force[m].sum()
-        lines.append(f"| {label} | {p:.4f} | {f:.4f} | {(p + f) / tr.f_obj * 100:.1f} % |")
-    lines.append(
-        f"| total (t1 = {tr.t1:.3f} s) | {dt * pos[w].sum():.4f} | "
-        f"{dt * force[w].sum():.4f} | f_obj = {tr.f_obj:.4f} |"
-    )
+    for name, g in gains.items():
+        tr = simulate(g)
+        pos, force = integrand(tr.x_d, tr.x, tr.fn, tr.f_d)
+        w, dt = tr.window(), tr.scenario.timestep
+        parts = {
+            f"impact, t1 = {tr.t1:.3f} s to 5 s": w & (tr.t < 5.0),
+            "force ramp at B, 5-7 s": w & (tr.t >= 5.0) & (tr.t < 7.0),
+            "slide B -> C, 7-12 s": w & (tr.t >= 7.0),
+        }
+        for label, m in parts.items():
+            p, f = dt * pos[m].sum(), dt * force[m].sum()
+            lines.append(
+                f"| {name} | {label} | {p:.4f} | {f:.4f} | {(p + f) / tr.f_obj * 100:.1f} % |"
+            )
+        lines.append(
+            f"| {name} | **total** | {dt * pos[w].sum():.4f} | {dt * force[w].sum():.4f} "
+            f"| f_obj = {tr.f_obj:.4f} |"
+        )
     return "\n".join(lines)
 
 
@@ -104,24 +120,34 @@ def main(argv: list[str] | None = None) -> None:
         default=Path("docs/contact_study.md"),
         help="Markdown file to write (default: docs/contact_study.md)",
     )
+    parser.add_argument(
+        "--results",
+        type=Path,
+        default=None,
+        help="a reproduce_paper results.json whose best gains are studied too",
+    )
     parser.add_argument("--threads", type=int, default=None, help="worker threads (default all)")
     args = parser.parse_args(argv)
     if args.threads is not None and args.threads < 1:
-        parser.error("--threads must be >= 1")
+        parser.error(f"--threads {args.threads} is invalid: at least 1")
+    if args.results is not None and not args.results.is_file():
+        parser.error(f"--results {args.results}: no such file")
     t0 = time.perf_counter()
-    table = run(args.threads)
-    parts = decomposition()
+    named = named_gains(args.results)
+    table = run(named, args.threads)
+    parts = decomposition({k: v for k, v in named.items() if "optimum" not in k or "our" in k})
+    axes = ", ".join("{" + ", ".join(f"{v:g}" for v in ax) + "}" for ax in GRID_AXES)
+    cmd = "python -m experiments.contact_study" + (
+        f" --results {args.results}" if args.results else ""
+    )
     text = (
         "# Contact and timestep study\n\n"
-        "Reproduce with `python -m experiments.contact_study` "
-        f"({time.perf_counter() - t0:.0f} s here). `gravity` feedforward, batched rollouts. "
-        "Percentages are changes from the default row. The grid is k in {10, 15, 20, 25, 30}, "
-        "b in {1, ..., 5}, i in {0, 1, 2.5, 5}.\n\n"
-        f"{table}\n\n## Where f_obj comes from (paper's initial gains, default contact)\n\n"
-        f"{parts}\n"
+        f"Reproduce with `{cmd}` ({time.perf_counter() - t0:.0f} s here). `gravity` "
+        "feedforward, batched rollouts. Percentages are changes from the default row. The grid "
+        f"is k x b x i in {axes} ({len(GRID)} points).\n\n"
+        f"{table}\n\n## Where f_obj comes from (default contact)\n\n{parts}\n"
     )
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
+    write_atomic(args.out, text)
     print(text)
     print(f"wrote {args.out}")
 
