@@ -39,11 +39,21 @@ from controllers.feedforward import check_feedforward, desired_torques, mass_tim
 from controllers.gains import validate_gain_batch
 from envs.health import MAX_JOINT_SPEED
 from envs.metrics import SETTLE, force_band, max_position_error
-from envs.model import IMPEDANCE_ACTUATORS, MOTORS, initial_state, make_model, sensor_slice
+from envs.model import (
+    IMPEDANCE_ACTUATORS,
+    MOTORS,
+    VISUAL_GEOMS,
+    initial_state,
+    make_model,
+    make_spec,
+    sensor_slice,
+)
 from envs.objective import filter_force, objective
 from envs.scenario import Scenario
 
 COMPILED_MODES: tuple[str, ...] = ("gravity", "desired")
+#: Sensors the objective does not read (the twin drops them).
+UNUSED_SENSORS = ("tip_vel", "shoulder_torque", "elbow_torque")
 #: Candidates per Rollout call: bounds memory (sensordata is chunk x steps x 12 doubles).
 CHUNK = 32
 
@@ -132,9 +142,13 @@ class _Twin:
     """The compiled model of one (scenario, feedforward), its controls and initial state."""
 
     def __init__(self, scenario: Scenario, feedforward: str) -> None:
-        self.model = make_model(
-            scenario, impedance_actuators=True, gravcomp=feedforward == "gravity"
-        )
+        spec = make_spec(scenario, impedance_actuators=True, gravcomp=feedforward == "gravity")
+        # Nothing that only draws or logs is stepped: the physics is the same, the step cheaper.
+        for name in VISUAL_GEOMS:
+            spec.delete(spec.geom(name))
+        for name in UNUSED_SENSORS:
+            spec.delete(spec.sensor(name))
+        self.model = spec.compile()
         m = self.model
         self.actuators = [m.actuator(name).id for name in IMPEDANCE_ACTUATORS]
         ref = scenario.reference()

@@ -25,6 +25,8 @@ TIP_GEOM = "tip"
 WALL_GEOM = "wall"
 WALL_VISUAL_GEOM = "wall_visual"
 MOTORS = ("shoulder", "elbow")
+#: Geoms that only draw (no mass, no collision).
+VISUAL_GEOMS = ("backdrop", "ground", "link1", "link2", "wall_visual")
 IMPEDANCE_ACTUATORS = ("impedance_x", "impedance_y")
 
 
