@@ -62,8 +62,7 @@ def check_bounds(bounds: Any) -> tuple[np.ndarray, np.ndarray]:
             pairs = np.asarray(bounds, dtype=float)
         except (TypeError, ValueError):
             raise BeesValueError(
-                "bounds must be a sequence of (low, high) pairs of finite numbers, "
-                f"got {bounds!r}"
+                f"bounds must be a sequence of (low, high) pairs of finite numbers, got {bounds!r}"
             ) from None
     if pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.shape[0] < 1:
         raise BeesValueError(
@@ -76,9 +75,7 @@ def check_bounds(bounds: Any) -> tuple[np.ndarray, np.ndarray]:
     bad = np.flatnonzero(pairs[:, 0] >= pairs[:, 1])
     if bad.size:
         i = int(bad[0])
-        raise BeesValueError(
-            f"bounds[{i}] must satisfy low < high, got {tuple(pairs[i].tolist())}"
-        )
+        raise BeesValueError(f"bounds[{i}] must satisfy low < high, got {tuple(pairs[i].tolist())}")
     return pairs[:, 0].copy(), pairs[:, 1].copy()
 
 

@@ -30,16 +30,24 @@ ranges (the paper's gains span [0, 30] and [0, 5]); ``ngh_mode="absolute"`` take
 (a scalar or one value per dimension) as the half-width itself. A site found by a scout
 starts with the initial half-width; a site that moves keeps its current (shrunk) one.
 
-**Defaults for shrink and stlim** (``DEFAULT_SHRINK = 0.8``, ``DEFAULT_STLIM = 10``).
-Measured with ``benchmarks/bees_benchmark.py --sweep`` (Table 1 colony, 10 seeds,
-10 000 evaluations for the 2-D problems and 6-D Sphere, 100 000 for Rastrigin-10/Ackley-10,
-success = best within 1e-3 of the optimum). Without shrinking (``shrink=1``, the 2006
-algorithm) only Martin & Gaddy is solved reliably (Sphere-6 0/10, Rosenbrock 1/10,
-Goldstein-Price 0/10); with ``shrink`` in [0.7, 0.9] and ``stlim`` in [5, 20] all five
-low-dimensional problems are solved in 10/10 seeds and Ackley-10 in 10/10; ``0.8``/``10``
-needs the fewest evaluations overall and is the most robust of that plateau (see
-benchmarks/README.md, section "Bees Algorithm", for the sweep table). ``stlim=None``
-disables abandonment, ``shrink=1`` disables shrinking.
+**Defaults for shrink and stlim** (``DEFAULT_SHRINK = 0.95``, ``DEFAULT_STLIM = 30``).
+Measured with ``python benchmarks/bees_benchmark.py --sweep`` and a finer 20-seed grid
+(Table 1 colony; budgets 10 000 evaluations for Sphere-6 and the 2-D problems, 100 000 for
+Rastrigin-10/Ackley-10; success = best value within 1e-3 of the optimum):
+
+* no shrinking (``shrink=1``, the 2006 algorithm): only Martin & Gaddy is solved reliably
+  (10 seeds: Sphere-6 0/10, Rosenbrock <= 2/10, Goldstein-Price <= 2/10, Ackley-10 0/10);
+* fast shrinking (``shrink <= 0.8``) converges quickest on easy bowls but fails Rosenbrock
+  (0-5/10) and Ackley-10 (0-9/10);
+* ``shrink = 0.95`` with ``stlim`` in {20, 30} solved all six non-Rastrigin problems in
+  20/20 seeds (120/120); ``stlim = 30`` needed the fewest evaluations of those (medians:
+  Sphere-6 2752, Rosenbrock 1999, Goldstein-Price 1960, Branin 1176, Martin & Gaddy 535,
+  Ackley-10 8558). A small ``stlim`` with slow shrinking abandons sites before their patch
+  has shrunk (``shrink=0.95, stlim=3..10``: Sphere-6 0-10/10), so keep ``shrink**stlim``
+  well below 1. No setting solved Rastrigin-10 to 1e-3 within 100 000 evaluations.
+
+The tables are in benchmarks/README.md, section "Bees Algorithm". ``stlim=None`` disables
+abandonment, ``shrink=1`` disables shrinking.
 
 **Non-finite values.** NaN, +inf and -inf returned by the objective are all treated as +inf:
 they rank worst and never become the best-so-far.
@@ -69,10 +77,10 @@ from bees._validation import (
 
 __all__ = ["DEFAULT_SHRINK", "DEFAULT_STLIM", "BeesAlgorithm"]
 
-DEFAULT_SHRINK = 0.8
+DEFAULT_SHRINK = 0.95
 """Default patch shrink factor per non-improving cycle (see the module docstring)."""
 
-DEFAULT_STLIM = 10
+DEFAULT_STLIM = 30
 """Default number of non-improving cycles after which a site is abandoned."""
 
 _STATE_VERSION = 1
@@ -195,6 +203,7 @@ class BeesAlgorithm:
         self._hw = np.empty((m, d))
         self._stag = np.zeros(m, dtype=np.int64)
         self._scouting = np.zeros(m, dtype=bool)
+        self._any_scouting = False
         self._best_x = np.full(d, np.nan)
         self._best_f = _INF
         self._nfev = 0
@@ -212,9 +221,7 @@ class BeesAlgorithm:
         self._n_scouts = self.n - m
         self._batch = self._n_recruits + self._n_scouts
         self._block_start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        self._owner = np.concatenate(
-            [np.repeat(np.arange(m), counts), np.full(self._n_scouts, m)]
-        )
+        self._owner = np.concatenate([np.repeat(np.arange(m), counts), np.full(self._n_scouts, m)])
         self._span = self._upper - self._lower
         self._lo_ext = np.empty((m + 1, d))
         self._hi_ext = np.empty((m + 1, d))
@@ -301,7 +308,7 @@ class BeesAlgorithm:
         lo, hi = self._lo_ext, self._hi_ext
         np.maximum(self._x - self._hw, lower, out=lo[:m])
         np.minimum(self._x + self._hw, self._upper, out=hi[:m])
-        if self._scouting.any():
+        if self._any_scouting:
             lo[:m][self._scouting] = lower
             hi[:m][self._scouting] = self._upper
         low = lo[self._owner]
@@ -309,8 +316,8 @@ class BeesAlgorithm:
         x -= low
         x *= rng.random(x.shape)
         x += low
-        # Rounding in low + u*(high-low) could land one ulp past a bound.
-        return np.clip(x, lower, self._upper, out=x)
+        # Rounding in low + u*(high-low) could land one ulp past the upper bound.
+        return np.minimum(x, self._upper, out=x)
 
     def tell(self, x: Any, f: Any) -> None:
         """Report the values ``f`` of the batch ``x`` returned by :meth:`ask`.
@@ -373,28 +380,31 @@ class BeesAlgorithm:
         rows = np.concatenate([ie + self._ar_e * nep, io + e * nep + self._ar_r * nsp])
         improved = best < self._f
         scouting = self._scouting
-        if scouting.any():
+        any_scouting = self._any_scouting
+        if any_scouting:
             improved |= scouting
         if k < self._batch:  # patches with no evaluated recruit are left untouched
             searched = self._block_start < k
             improved &= searched
+            fail = ~improved & searched
         else:
-            searched = None
-        fail = ~improved if searched is None else ~improved & searched
-        if improved.any():
-            self._x[improved] = x[rows[improved]]
-            self._f[improved] = best[improved]
-            self._stag[improved] = 0
-            if scouting.any():
-                self._hw[scouting & improved] = self._hw0
-        self._hw[fail] *= self.shrink
+            fail = ~improved
+        self._x[improved] = x[rows[improved]]
+        self._f[improved] = best[improved]
+        self._stag[improved] = 0
+        if any_scouting:
+            self._hw[scouting & improved] = self._hw0
+            scouting[:] = False
+            self._any_scouting = False
+        if self.shrink != 1.0:
+            self._hw[fail] *= self.shrink
         self._stag[fail] += 1
-        scouting[:] = False
         f_rank = self._f
         if self.stlim is not None:
             abandoned = self._stag >= self.stlim
             if abandoned.any():
                 scouting |= abandoned
+                self._any_scouting = True
                 self._f[abandoned] = _INF
                 self._stag[abandoned] = 0
         # Rank sites and this cycle's scouts together; the best m are the new sites.
@@ -412,6 +422,7 @@ class BeesAlgorithm:
         self._hw = np.concatenate([self._hw, np.broadcast_to(self._hw0, (ns, self.dim))])[order]
         self._stag = np.concatenate([self._stag, np.zeros(ns, dtype=np.int64)])[order]
         self._scouting = np.concatenate([scouting, np.zeros(ns, dtype=bool)])[order]
+        self._any_scouting = bool(self._scouting.any())
 
     def _record(self) -> None:
         if self._nhist == self._hist.shape[0]:
@@ -503,6 +514,7 @@ class BeesAlgorithm:
                 opt._hw = np.array(state["half_width"], dtype=float).reshape(m, d)
                 opt._stag = np.array(state["stagnation"], dtype=np.int64).reshape(m)
                 opt._scouting = np.array(state["scouting"], dtype=bool).reshape(m)
+                opt._any_scouting = bool(opt._scouting.any())
             best_x = np.array(state["best_x"], dtype=object)
             best_x[np.equal(best_x, None)] = np.nan
             opt._best_x = best_x.astype(float).reshape(d)

@@ -129,9 +129,7 @@ def _box(low: float, high: float, d: int) -> tuple[tuple[float, float], ...]:
 SPHERE_6 = Problem("Sphere-6", sphere, _box(-5.12, 5.12, 6), 0.0, (0.0,) * 6)
 ROSENBROCK_2 = Problem("Rosenbrock-2", rosenbrock, _box(-5.0, 10.0, 2), 0.0, (1.0, 1.0))
 GOLDSTEIN_PRICE = Problem("Goldstein-Price", goldstein_price, _box(-2.0, 2.0, 2), 3.0, (0.0, -1.0))
-BRANIN = Problem(
-    "Branin", branin, ((-5.0, 10.0), (0.0, 15.0)), 0.39788735772973816, (np.pi, 2.275)
-)
+BRANIN = Problem("Branin", branin, ((-5.0, 10.0), (0.0, 15.0)), 0.39788735772973816, (np.pi, 2.275))
 MARTIN_GADDY = Problem("Martin-Gaddy", martin_gaddy, _box(0.0, 10.0, 2), 0.0, (5.0, 5.0))
 RASTRIGIN_10 = Problem("Rastrigin-10", rastrigin, _box(-5.12, 5.12, 10), 0.0, (0.0,) * 10)
 ACKLEY_10 = Problem("Ackley-10", ackley, _box(-32.768, 32.768, 10), 0.0, (0.0,) * 10)

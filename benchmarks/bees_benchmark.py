@@ -21,7 +21,9 @@ Usage::
     python benchmarks/bees_benchmark.py              # full run, 10 seeds
     python benchmarks/bees_benchmark.py --quick      # small budgets, 3 seeds
     python benchmarks/bees_benchmark.py --seeds 20 --jobs 2
-    python benchmarks/bees_benchmark.py --sweep      # shrink x stlim sweep (defaults' evidence)
+    python benchmarks/bees_benchmark.py --sweep --jobs 2             # shrink x stlim grid
+    python benchmarks/bees_benchmark.py --fine-sweep --seeds 20 --jobs 2
+    python benchmarks/bees_benchmark.py --colony-sweep --jobs 2      # colony sizes
 
 Requirements: ``pip install -r benchmarks/requirements-bees.txt``.
 """
@@ -42,16 +44,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import bees  # noqa: E402
-from bees.problems import PROBLEMS, Problem  # noqa: E402
+import bees
+from bees.problems import PROBLEMS, Problem
 
 TOL = 1e-3
 
 PAPER = {"n": 10, "m": 7, "e": 4, "nep": 5, "nsp": 3, "ngh": 0.1}
 """Pham et al. (2006), Table 1; shrink/stlim take the bees defaults."""
 
-TUNED = {"n": 10, "m": 7, "e": 4, "nep": 5, "nsp": 3, "ngh": 0.1}
-"""Best single setting found with ``--sweep`` / ``--colony-sweep`` (see benchmarks/README.md)."""
+TUNED = {"n": 6, "m": 4, "e": 2, "nep": 6, "nsp": 3, "ngh": 0.1}
+"""Best single setting of ``--colony-sweep`` (all solvable problems, fewest evaluations)."""
 
 
 class BudgetExhausted(Exception):
@@ -95,7 +97,9 @@ class Counter:
 
 def run_bees(params: dict[str, Any]) -> Callable[[Problem, int, int, Counter], None]:
     def run(problem: Problem, budget: int, seed: int, counter: Counter) -> None:
-        bees.minimize(counter, problem.bounds, vectorized=True, max_evals=budget, seed=seed, **params)
+        bees.minimize(
+            counter, problem.bounds, vectorized=True, max_evals=budget, seed=seed, **params
+        )
 
     return run
 
@@ -277,8 +281,10 @@ def print_table(cells: dict[tuple[str, str], Cell], quick: bool) -> None:
 
 def overhead(evals: int, with_pypi: bool, repeats: int = 3) -> None:
     """Time per evaluation on ``f = sum(x)`` (vectorized, d = 2 and 10), Table 1 colony."""
-    print(f"\nOverhead per evaluation, f(X) = X.sum(axis=1), vectorized, {evals} evaluations, "
-          f"Table 1 colony (32 evaluations per cycle), best of {repeats}:")
+    print(
+        f"\nOverhead per evaluation, f(X) = X.sum(axis=1), vectorized, {evals} evaluations, "
+        f"Table 1 colony (32 evaluations per cycle), best of {repeats}:"
+    )
     print("| d | bees (µs/eval) | bees-algorithm (µs/eval) | ratio |")
     print("|---|---|---|---|")
 
@@ -362,16 +368,24 @@ def shrink_stlim_configs() -> list[dict[str, Any]]:
     return configs
 
 
+def fine_configs() -> list[dict[str, Any]]:
+    configs: list[dict[str, Any]] = []
+    for shrink in (0.97, 0.95, 0.93, 0.9):
+        for stlim in (15, 20, 30, 50, None):
+            configs.append({**PAPER, "shrink": shrink, "stlim": stlim})
+    return configs
+
+
 def colony_configs() -> list[dict[str, Any]]:
+    base = {"shrink": bees.DEFAULT_SHRINK, "stlim": bees.DEFAULT_STLIM}
     return [
-        {**PAPER},
-        {**PAPER, "ngh": 0.05},
-        {**PAPER, "ngh": 0.2},
-        {"n": 20, "m": 10, "e": 3, "nep": 10, "nsp": 4, "ngh": 0.1},
-        {"n": 13, "m": 10, "e": 2, "nep": 10, "nsp": 5, "ngh": 0.1},
-        {"n": 10, "m": 5, "e": 1, "nep": 15, "nsp": 10, "ngh": 0.1},
-        {"n": 10, "m": 5, "e": 2, "nep": 10, "nsp": 5, "ngh": 0.2},
-        {"n": 8, "m": 5, "e": 2, "nep": 10, "nsp": 3, "ngh": 0.1},
+        {**PAPER, **base},
+        {**PAPER, **base, "ngh": 0.05},
+        {**PAPER, **base, "ngh": 0.2},
+        {"n": 10, "m": 5, "e": 2, "nep": 7, "nsp": 4, "ngh": 0.1, **base},
+        {"n": 8, "m": 4, "e": 1, "nep": 10, "nsp": 5, "ngh": 0.1, **base},
+        {"n": 6, "m": 4, "e": 2, "nep": 6, "nsp": 3, "ngh": 0.1, **base},
+        {"n": 20, "m": 10, "e": 3, "nep": 10, "nsp": 4, "ngh": 0.2, "shrink": 0.97, "stlim": 50},
     ]
 
 
@@ -383,12 +397,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     parser.add_argument("--no-pypi", action="store_true", help="skip bees-algorithm")
     parser.add_argument("--sweep", action="store_true", help="shrink x stlim sweep only")
+    parser.add_argument("--fine-sweep", action="store_true", help="finer shrink x stlim grid")
     parser.add_argument("--colony-sweep", action="store_true", help="colony-size sweep only")
     args = parser.parse_args(argv)
     seeds = args.seeds if args.seeds is not None else (3 if args.quick else 10)
     print(f"# bees benchmark: seeds={seeds} quick={args.quick} numpy={np.__version__}")
-    if args.sweep or args.colony_sweep:
-        configs = shrink_stlim_configs() if args.sweep else colony_configs()
+    if args.sweep or args.fine_sweep or args.colony_sweep:
+        if args.sweep:
+            configs = shrink_stlim_configs()
+        elif args.fine_sweep:
+            configs = fine_configs()
+        else:
+            configs = colony_configs()
         t = time.perf_counter()
         sweep(configs, seeds, args.quick, args.jobs)
         print(f"\nsweep time: {time.perf_counter() - t:.0f} s")
@@ -398,7 +418,9 @@ def main(argv: list[str] | None = None) -> None:
         try:
             import bees_algorithm  # noqa: F401
         except ImportError:
-            print("bees-algorithm is not installed; pip install -r benchmarks/requirements-bees.txt")
+            print(
+                "bees-algorithm is not installed; pip install -r benchmarks/requirements-bees.txt"
+            )
             with_pypi = False
     t = time.perf_counter()
     cells = compare(seeds, args.quick, args.jobs, with_pypi)

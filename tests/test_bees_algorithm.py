@@ -141,7 +141,7 @@ def test_more_abandoned_sites_than_scouts_rescout_their_slot() -> None:
     x = opt.ask()  # both slots send their bees scouting over the whole box
     assert x.shape == (6, 1)
     opt.tell(x, np.arange(6.0) + 3.0)
-    sx, sf, _ = opt.sites
+    sf = opt.sites[1]
     np.testing.assert_array_equal(np.sort(sf), [3.0, 6.0])
     assert opt.best_f == 0.0
 

@@ -75,7 +75,9 @@ def test_vectorized_and_scalar_give_identical_results() -> None:
 def test_same_seed_same_result_and_generator_seed() -> None:
     a = bees.minimize(sphere, BOUNDS, max_evals=2000, seed=3, vectorized=True)
     b = bees.minimize(sphere, BOUNDS, max_evals=2000, seed=3, vectorized=True)
-    c = bees.minimize(sphere, BOUNDS, max_evals=2000, seed=np.random.default_rng(3), vectorized=True)
+    c = bees.minimize(
+        sphere, BOUNDS, max_evals=2000, seed=np.random.default_rng(3), vectorized=True
+    )
     d = bees.minimize(sphere, BOUNDS, max_evals=2000, seed=4, vectorized=True)
     np.testing.assert_array_equal(a.history, b.history)
     np.testing.assert_array_equal(a.history, c.history)
@@ -104,8 +106,9 @@ def test_x0_is_evaluated_first() -> None:
 
 
 def test_history_never_increases() -> None:
-    res = bees.minimize(GOLDSTEIN_PRICE, GOLDSTEIN_PRICE.bounds, max_evals=3000, seed=0,
-                        vectorized=True)
+    res = bees.minimize(
+        GOLDSTEIN_PRICE, GOLDSTEIN_PRICE.bounds, max_evals=3000, seed=0, vectorized=True
+    )
     assert np.all(np.diff(res.history[:, 1]) <= 0)
     assert np.all(np.diff(res.history[:, 0]) > 0)
 

@@ -36,8 +36,8 @@ def test_bounds_message_names_the_offending_pair() -> None:
 
 def test_bounds_object_with_lb_ub() -> None:
     class B:
-        lb = [0.0, -1.0]
-        ub = [1.0, 1.0]
+        lb = (0.0, -1.0)
+        ub = (1.0, 1.0)
 
     np.testing.assert_array_equal(BeesAlgorithm(B()).bounds, [[0.0, 1.0], [-1.0, 1.0]])
 
