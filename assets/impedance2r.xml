@@ -37,7 +37,7 @@
     <!-- Backdrop behind the plane of motion and the ground below it: visual only. -->
     <geom name="backdrop" type="plane" size="3 3 0.1" pos="0.5 0.5 -0.2" material="grid"/>
     <geom name="ground" type="box" size="2.5 0.05 0.15" pos="0.5 -0.05 0" rgba="0.45 0.40 0.35 1"/>
-    <camera name="side" pos="0.45 0.55 3.4" mode="fixed"/>
+    <camera name="side" pos="0.55 0.72 2.35" mode="fixed"/>
     <site name="base" pos="0 0 0" size="0.015" rgba="0.1 0.1 0.1 1"/>
 
     <!-- The wall: its face is the line n.x = wall_distance; poses set from the scenario.

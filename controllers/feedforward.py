@@ -33,16 +33,6 @@ def check_feedforward(mode: str) -> str:
     return mode
 
 
-def gravity_torque(model: mujoco.MjModel, data: mujoco.MjData, jac: np.ndarray) -> np.ndarray:
-    """g(q) at the state in ``data`` (positions computed), what body ``gravcomp`` cancels.
-
-    sum_b m_b J_com,b = M J_subtreecom(root): one Jacobian of the arm's centre of mass gives the
-    torque of gravity on every link. ``jac`` is a (3, nv) scratch buffer.
-    """
-    mujoco.mj_jacSubtreeCom(model, data, jac, 1)
-    return -model.body_subtreemass[1] * (jac.T @ model.opt.gravity)
-
-
 def mass_times(model: mujoco.MjModel, mass: np.ndarray, v: np.ndarray) -> np.ndarray:
     """M(q) v from MuJoCo's sparse lower-triangular mass matrix ``mjData.M``.
 

@@ -16,12 +16,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from controllers.feedforward import (
-    check_feedforward,
-    desired_torques,
-    gravity_torque,
-    mass_times,
-)
+from controllers.feedforward import check_feedforward, desired_torques, mass_times
 from controllers.gains import ImpedanceGains
 from controllers.reference import Reference
 
@@ -61,7 +56,7 @@ class ImpedanceController:
         self._tau_desired = (
             desired_torques(model, reference).tolist() if feedforward == "desired" else None
         )
-        self._weight = float(model.body_subtreemass[1]) * np.asarray(model.opt.gravity)
+        self._weight = (-float(model.body_subtreemass[1]) * np.asarray(model.opt.gravity)).tolist()
         self.integral = np.zeros(2)
         #: The last interaction force F [N] and error e [m], for logging.
         self.last_force = np.zeros(2)
@@ -109,8 +104,11 @@ class ImpedanceController:
 
     def _feedforward(self, data: mujoco.MjData, k: int) -> tuple[float, float]:
         mode = self.feedforward
-        if mode == "gravity":
-            return tuple(gravity_torque(self.model, data, self._scratch).tolist())
+        if mode == "gravity":  # g(q) = -M_arm J_com^T g, in Python floats (runs every step)
+            mujoco.mj_jacSubtreeCom(self.model, data, self._scratch, 1)
+            (a0, a1), (b0, b1), (c0, c1) = self._scratch.tolist()
+            g0, g1, g2 = self._weight
+            return (g0 * a0 + g1 * b0 + g2 * c0, g0 * a1 + g1 * b1 + g2 * c1)
         if mode == "bias":
             return tuple(data.qfrc_bias.tolist())
         if mode == "computed_torque":

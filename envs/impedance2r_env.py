@@ -20,6 +20,7 @@ from envs.health import MAX_JOINT_SPEED, divergence
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import integrand
 from envs.registration import DEFAULT_FRAME_SKIP
+from envs.rollout import CHECK_EVERY
 from envs.scenario import PHASES, Scenario
 
 ACTION_MODES: tuple[str, ...] = ("gains", "offset", "torque")
@@ -56,7 +57,9 @@ def action_to_gains(action: np.ndarray | list[float] | tuple[float, ...]) -> Imp
     return ImpedanceGains.from_array(_LO + (a + 1.0) * 0.5 * (_HI - _LO))
 
 
-def gains_to_action(gains: ImpedanceGains | np.ndarray | list[float] | tuple[float, ...]) -> np.ndarray:
+def gains_to_action(
+    gains: ImpedanceGains | np.ndarray | list[float] | tuple[float, ...],
+) -> np.ndarray:
     """The ``"gains"`` action (float64, in [-1, 1]^3) that selects ``gains``.
 
     Raises:
@@ -144,7 +147,7 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
     | 9   | desired tip y                                           | -Inf | Inf | m           |
     | 10  | desired tip x velocity                                  | -Inf | Inf | m/s         |
     | 11  | desired tip y velocity                                  | -Inf | Inf | m/s         |
-    | 12  | normal force Fn of the wall on the tip, last physics step (filtered if ``force_filter_hz``) | -Inf | Inf | N |
+    | 12  | normal force Fn on the tip in the last physics step     | -Inf | Inf | N           |
     | 13  | target normal force F_d                                 | -Inf | Inf | N           |
     | 14  | simulation time t                                       | -Inf | Inf | s           |
     | 15  | scenario phase: 0 approach, 1 push (ramp), 2 slide      | -Inf | Inf | -           |
@@ -152,7 +155,8 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
     | 17  | x of the impedance integral state int(x_d - x) dt      | -Inf | Inf | m s         |
     | 18  | y of the impedance integral state                       | -Inf | Inf | m s         |
 
-    In ``"torque"`` mode entries 17-18 are the same integral of the tracking error, computed
+    Fn is filtered when the scenario sets ``force_filter_hz`` (as in ``f_obj``). In ``"torque"``
+    mode entries 17-18 are the same integral of the tracking error, computed
     by the env (no impedance law uses it).
 
     ## Rewards
@@ -202,29 +206,33 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
     env = gym.make("Impedance2R-v0", action_mode="offset", render_mode="rgb_array")
     ```
 
-    | Parameter                  | Type                 | Default          | Description |
-    |----------------------------|----------------------|------------------|-------------|
-    | `scenario`                 | Scenario or dict     | `Scenario()`     | the task (a dict is passed to `Scenario(**d)`) |
-    | `action_mode`              | str                  | `"gains"`        | `"gains"`, `"offset"` or `"torque"` |
-    | `frame_skip`               | int                  | `10`             | physics steps per env step |
-    | `feedforward`              | str                  | `"gravity"`      | tau_ff mode, one of `controllers.FEEDFORWARD_MODES` |
-    | `fixed_gains`              | gains or (k, b, i)   | `PAPER_OPTIMUM`  | gains of `"offset"` mode (and before the first action) |
-    | `max_offset`               | float                | `0.05`           | largest x_d shift of `"offset"` mode [m] |
-    | `max_torque`               | float                | `100.0`          | largest torque of `"torque"` mode [N m] |
-    | `objective_window`         | str                  | `"contact"`      | `"contact"` (paper) or `"episode"` |
-    | `reset_noise_scale`        | float                | `0.0`            | U[-s, s] noise on qpos, qvel at reset |
-    | `force_limit`              | float or None        | `None`           | Fn threshold [N] for the penalty / termination |
-    | `force_limit_penalty`      | float                | `0.0`            | weight of the force-limit penalty [1/s] |
-    | `terminate_on_force_limit` | bool                 | `False`          | terminate when Fn > `force_limit` |
-    | `divergence_penalty`       | float                | `0.0`            | reward subtracted on divergence |
-    | `xml_file`                 | str or None          | `None`           | an MJCF to load instead of `make_model(scenario)` (same names) |
-    | `render_mode`              | str or None          | `None`           | `"rgb_array"`, `"depth_array"` or `"rgbd_tuple"` |
-    | `width`, `height`          | int                  | `480`, `480`     | image size [px] |
-    | `camera_name`              | str or None          | `"side"`         | a model camera; None with `camera_id` None: free camera |
-    | `camera_id`                | int or None          | `None`           | a model camera by id (instead of `camera_name`) |
-    | `default_camera_config`    | dict or None         | see code         | `MjvCamera` fields of the free camera |
-    | `overlays`                 | bool                 | `True`           | draw the desired path, x_d, the tip trail and the force arrows |
-    | `max_geom`                 | int                  | `10000`          | size of the render scene |
+    | Parameter                  | Type          | Default         | Description                  |
+    |----------------------------|---------------|-----------------|------------------------------|
+    | `scenario`                 | Scenario/dict | `Scenario()`    | the task (dict: its fields)  |
+    | `action_mode`              | str           | `"gains"`       | `gains`, `offset`, `torque`  |
+    | `frame_skip`               | int           | `10`            | physics steps per env step   |
+    | `feedforward`              | str           | `"gravity"`     | tau_ff, `FEEDFORWARD_MODES`  |
+    | `fixed_gains`              | (k, b, i)     | `PAPER_OPTIMUM` | gains of `offset` mode       |
+    | `max_offset`               | float         | `0.05`          | largest x_d shift [m]        |
+    | `max_torque`               | float         | `100.0`         | largest action torque [N m]  |
+    | `objective_window`         | str           | `"contact"`     | `contact` (paper), `episode` |
+    | `reset_noise_scale`        | float         | `0.0`           | U[-s, s] on qpos, qvel       |
+    | `force_limit`              | float/None    | `None`          | Fn threshold [N]             |
+    | `force_limit_penalty`      | float         | `0.0`           | penalty weight [1/s]         |
+    | `terminate_on_force_limit` | bool          | `False`         | terminate on Fn > limit      |
+    | `divergence_penalty`       | float         | `0.0`           | subtracted on divergence     |
+    | `xml_file`                 | str/None      | `None`          | MJCF instead of `make_model` |
+    | `render_mode`              | str/None      | `None`          | see `metadata`               |
+    | `width`, `height`          | int           | `480`, `480`    | image size [px]              |
+    | `camera_name`              | str/None      | `"side"`        | a camera of the model        |
+    | `camera_id`                | int/None      | `None`          | a camera by id               |
+    | `default_camera_config`    | dict/None     | top-down view   | free camera (`MjvCamera`)    |
+    | `overlays`                 | bool          | `True`          | path, x_d, trail, forces     |
+    | `max_geom`                 | int           | `10000`         | render scene capacity        |
+
+    ``fixed_gains`` are also the gains in force before the first ``"gains"`` action. With
+    ``camera_name=None`` and ``camera_id=None`` the free camera of ``default_camera_config`` is
+    used. ``xml_file`` must keep the names of ``assets/impedance2r.xml`` and match the scenario.
 
     Rendering is offscreen only (``import envs`` selects ``MUJOCO_GL=egl`` when no display is
     present); the renderer is created on the first ``render()`` call. For a window use
@@ -236,7 +244,7 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
 
     metadata: ClassVar[dict[str, Any]] = {
         "render_modes": list(RENDER_MODES),
-        "render_fps": int(round(1.0 / (Scenario().timestep * DEFAULT_FRAME_SKIP))),
+        "render_fps": round(1.0 / (Scenario().timestep * DEFAULT_FRAME_SKIP)),
     }
 
     def __init__(
@@ -281,7 +289,9 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         elif isinstance(scenario, Mapping):
             scenario = Scenario(**scenario)
         elif not isinstance(scenario, Scenario):
-            raise InvalidParameterError("scenario", scenario, "a Scenario, a dict of its fields or None")
+            raise InvalidParameterError(
+                "scenario", scenario, "a Scenario, a dict of its fields or None"
+            )
         self.scenario: Scenario = scenario
         if action_mode not in ACTION_MODES:
             raise UnknownNameError("action mode", str(action_mode), ACTION_MODES)
@@ -357,7 +367,6 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         self._x_d_list = self.reference.x.tolist()
         self._xdot_d_list = self.reference.xdot.tolist()
         self._f_d_list = self.reference.force.tolist()
-        self._t_list = self.reference.t.tolist()
 
         # -- spaces -----------------------------------------------------------------------------
         n_act = 3 if action_mode == "gains" else 2
@@ -367,7 +376,7 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         )
         self.metadata = {
             "render_modes": list(RENDER_MODES),
-            "render_fps": int(round(1.0 / self.dt)),
+            "render_fps": round(1.0 / self.dt),
         }
 
         # -- rendering (created lazily on the first render() call) -------------------------------
@@ -412,7 +421,8 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
         if qpos.shape != (self.model.nq,) or qvel.shape != (self.model.nv,):
             raise InvalidParameterError(
-                "qpos/qvel", (qpos.shape, qvel.shape), f"shapes ({self.model.nq},), ({self.model.nv},)"
+                "qpos/qvel", (qpos.shape, qvel.shape),
+                f"shapes ({self.model.nq},), ({self.model.nv},)",
             )
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
@@ -453,12 +463,10 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         mode = self.action_mode
         if mode == "gains":
             if a != self._last_action:
-                lo, hi = GAIN_BOUNDS
                 self.controller.set_gains(ImpedanceGains(*(
-                    lo_ + (v + 1.0) * 0.5 * (hi_ - lo_)
-                    for v, (lo_, hi_) in zip(a, GAIN_BOUNDS, strict=True)
+                    lo + (v + 1.0) * 0.5 * (hi - lo)
+                    for v, (lo, hi) in zip(a, GAIN_BOUNDS, strict=True)
                 )))
-                del lo, hi
             self._last_action = a
         elif mode == "offset":
             self._offset = (a[0] * self.max_offset, a[1] * self.max_offset)
@@ -491,28 +499,33 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
 
         # -- measurements of the fs samples ------------------------------------------------------
         c = self._contact_col
-        found = buf[:, c]
+        found = buf[:, c].tolist()
         fn = buf[:, c + 1]
-        if self._alpha is not None:
+        if self._alpha is not None:  # the first-order sensor of objective.filter_force, stepwise
             y, alpha = self._fn_filtered, self._alpha
             fn = fn.copy()
             for j in range(fs):
                 y += alpha * (fn[j] - y)
                 fn[j] = y
             self._fn_filtered = y
-        touched = bool(found.any())
+        touched = any(f > 0 for f in found)
         if self._k1 is None and touched:
-            self._k1 = k0 + int(np.flatnonzero(found > 0)[0])
+            self._k1 = k0 + next(j for j, f in enumerate(found) if f > 0)
         self._fn_last = float(fn[-1])
-        self._found_last = bool(found[-1] > 0)
+        self._found_last = found[-1] > 0
 
         # -- health -------------------------------------------------------------------------------
         reason = ""
         w0, w1 = d.qvel.tolist()
-        if not (d.time > self._time_last and abs(w0) <= MAX_JOINT_SPEED
-                and abs(w1) <= MAX_JOINT_SPEED):
-            reason = divergence(d) or f"MuJoCo reset the state at t = {d.time:.3f} s"
-        self._time_last = d.time
+        # Cheap test every env step (MuJoCo resets the state, clock included, on a bad qpos, qvel
+        # or qacc); the full check of envs.health every CHECK_EVERY physics steps, as simulate.
+        expected = self._k * self._dt_phys
+        if (
+            abs(d.time - expected) > 0.5 * self._dt_phys
+            or not (abs(w0) <= MAX_JOINT_SPEED and abs(w1) <= MAX_JOINT_SPEED)
+            or self._k // CHECK_EVERY != k0 // CHECK_EVERY
+        ):
+            reason = divergence(d, expected) or ""
         diverged = bool(reason)
 
         # -- reward --------------------------------------------------------------------------------
@@ -530,7 +543,7 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
                     ref.force[k0 + lo:k0 + hi],
                 )
                 dt = self._dt_phys
-                r_pos, r_force = -dt * float(pos.sum()), -dt * float(force.sum())
+                r_pos, r_force = -dt * sum(pos.tolist()), -dt * sum(force.tolist())
         over = False
         if self.force_limit is not None:
             n_over = int(np.count_nonzero(fn > self.force_limit))
@@ -590,18 +603,16 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
             "trail": list(self._trail),
             "time": float(self.data.time),
             "gains": self.controller.gains,
-            "phase": PHASES[self._phase(kk)],
+            "phase": PHASES[self._phase(self._k)],
         }
 
-    # -- internals -----------------------------------------------------------------------------------
+    # -- internals ------------------------------------------------------------------------------
     def _reset_episode_state(self) -> None:
         self._k = 0
         self._k1: int | None = None
         self._fn_filtered = 0.0
         self._fn_last = 0.0
         self._found_last = False
-        self._time_last = float(self.data.time) if hasattr(self, "data") else 0.0
-        self._time_last = -1.0
         self._last_action: list[float] | None = None
         self._offset = (0.0, 0.0)
         self._extra_torque = (0.0, 0.0)
@@ -657,8 +668,8 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         mujoco.mj_comPos(self.model, self.data)
         mujoco.mj_jacSite(self.model, self.data, self._jac, None, self._site)
 
-    def _phase(self, kk: int) -> int:
-        t = self._t_list[kk] if self._k < self._n else self._k * self._dt_phys
+    def _phase(self, k: int) -> int:
+        t = k * self._dt_phys  # the reference grid t_k = k dt, extended past its end
         s = self.scenario
         return int(t >= s.t_contact) + int(t >= s.t_slide_start)
 
@@ -671,19 +682,21 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         kk = self._k if self._k < self._n else self._n - 1
         xd0, xd1 = self._x_d_list[kk]
         vd0, vd1 = self._xdot_d_list[kk] if self._k < self._n else (0.0, 0.0)
-        integral = self._integral if self.action_mode == "torque" else self.controller.integral.tolist()
+        integral = (
+            self._integral if self.action_mode == "torque" else self.controller.integral.tolist()
+        )
         return np.array([
             q0, q1, w0, w1, x0, x1, j00 * w0 + j01 * w1, j10 * w0 + j11 * w1,
             xd0, xd1, vd0, vd1, self._fn_last, self._f_d_list[kk], d.time,
-            float(self._phase(kk)), float(self._found_last), integral[0], integral[1],
+            float(self._phase(self._k)), float(self._found_last), integral[0], integral[1],
         ])
 
     def _info(
         self, r_pos: float, r_force: float, r_limit: float, r_div: float, touched: bool,
         over: bool, reason: str,
     ) -> dict[str, Any]:
-        kk = self._k - 1 if self._k > 0 else 0
-        kk = min(kk, self._n - 1)
+        k_last = max(self._k - 1, 0)
+        kk = min(k_last, self._n - 1)
         g = self.controller.gains
         info = {
             "reward_position": r_pos,
@@ -693,7 +706,7 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
             "fn": self._fn_last,
             "f_d": self._f_d_list[kk],
             "gains": np.array([g.k, g.b, g.i]),
-            "phase": self._phase(kk),
+            "phase": self._phase(k_last),
             "time": float(self.data.time),
             "in_contact": touched,
             "in_window": self._k1 is not None and self._k1 < self._k,
@@ -725,4 +738,5 @@ def _check_number(value: object, name: str, *, positive: bool = False) -> None:
     except (TypeError, ValueError):
         raise InvalidParameterError(name, value, "a finite number") from None
     if not math.isfinite(v) or v < 0 or (positive and v == 0):
-        raise InvalidParameterError(name, value, "a finite number " + ("> 0" if positive else ">= 0"))
+        allowed = "a finite number " + ("> 0" if positive else ">= 0")
+        raise InvalidParameterError(name, value, allowed)

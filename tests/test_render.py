@@ -1,0 +1,120 @@
+"""Headless rendering of Impedance2R-v0: lazy renderer, image modes, overlays, captions."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs  # noqa: F401  (registers the env and picks MUJOCO_GL first)
+from controllers import PAPER_OPTIMUM
+from envs.impedance2r_env import Impedance2REnv, gains_to_action
+from envs.registration import ENV_ID
+from envs.rendering import FORCE_RGBA, draw_caption
+
+SIZE = {"width": 160, "height": 120}
+
+
+def red_pixels(image: np.ndarray) -> int:
+    """Pixels close to the force arrow's red."""
+    target = np.array(FORCE_RGBA[:3]) * 255
+    return int(np.count_nonzero(np.abs(image.astype(int) - target).max(axis=-1) < 40))
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make(ENV_ID, render_mode="rgb_array", **SIZE)
+    yield e
+    e.close()
+
+
+def test_renderer_is_created_lazily_and_closed():
+    e = Impedance2REnv(render_mode="rgb_array", **SIZE)
+    e.reset(seed=0)
+    e.step(np.zeros(3))
+    assert e.mujoco_renderer is None  # no OpenGL context until a frame is asked for
+    e.render()
+    assert e.mujoco_renderer is not None
+    e.close()
+    assert e.mujoco_renderer is None
+
+
+def test_rgb_frame_is_not_blank_and_follows_the_arm(env):
+    env.reset(seed=0)
+    first = env.render()
+    assert first.shape == (120, 160, 3) and first.dtype == np.uint8
+    assert first.std() > 10  # not a blank frame
+    a = gains_to_action(PAPER_OPTIMUM)
+    for _ in range(300):
+        env.step(a)
+    later = env.render()
+    assert np.mean(np.any(first != later, axis=-1)) > 0.002  # the arm moved in the image
+
+
+def test_force_arrow_appears_in_contact():
+    e = Impedance2REnv(render_mode="rgb_array", width=320, height=240)
+    e.reset(seed=0)
+    before = red_pixels(e.render())
+    a = gains_to_action(PAPER_OPTIMUM)
+    for _ in range(800):  # t = 8 s: pushing 50 N on the wall
+        e.step(a)
+    with_overlays = e.render()
+    e.overlays = False
+    without = e.render()
+    e.close()
+    assert red_pixels(with_overlays) > before + 50
+    assert red_pixels(without) < red_pixels(with_overlays)
+
+
+@pytest.mark.parametrize("mode", ["depth_array", "rgbd_tuple"])
+def test_depth_modes(mode):
+    e = gym.make(ENV_ID, render_mode=mode, **SIZE)
+    e.reset(seed=0)
+    out = e.render()
+    depth = out[1] if mode == "rgbd_tuple" else out
+    assert depth.shape == (120, 160) and depth.dtype == np.float32
+    assert np.all(np.isfinite(depth)) and depth.min() > 0 and depth.max() > depth.min()
+    if mode == "rgbd_tuple":
+        assert out[0].shape == (120, 160, 3)
+    e.close()
+
+
+def test_free_camera_and_bad_camera():
+    e = Impedance2REnv(render_mode="rgb_array", camera_name=None, **SIZE)
+    e.reset(seed=0)
+    assert e.render().std() > 10
+    e.close()
+    bad = Impedance2REnv(render_mode="rgb_array", camera_name="nope", **SIZE)
+    with pytest.raises(ValueError, match="nope"):
+        bad.render()
+
+
+def test_render_without_mode_returns_none():
+    e = Impedance2REnv()
+    e.reset(seed=0)
+    with pytest.warns(UserWarning):
+        assert e.render() is None
+
+
+def test_caption_writes_in_the_corner():
+    frame = np.full((120, 160, 3), 200, np.uint8)
+    out = draw_caption(frame, ["t = 1.00 s", "Fn = 50.0 N"])
+    assert out.shape == frame.shape and out.dtype == np.uint8
+    assert np.any(out[:30, :60] != 200) and np.all(out[-20:, -20:] == 200)
+
+
+def test_headless_default_is_egl_and_explicit_backend_wins():
+    code = "import envs, os; print(os.environ['MUJOCO_GL'])"
+    base = {k: v for k, v in os.environ.items()
+            if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")}
+    out = subprocess.run([sys.executable, "-c", code], env=base, capture_output=True, text=True,
+                         timeout=60, check=True)
+    assert out.stdout.strip() == "egl"
+    # An explicit choice is kept ("disabled": osmesa would need libOSMesa, absent on CI images).
+    out = subprocess.run([sys.executable, "-c", code], env={**base, "MUJOCO_GL": "disabled"},
+                         capture_output=True, text=True, timeout=60, check=True)
+    assert out.stdout.strip() == "disabled"
