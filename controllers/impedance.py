@@ -99,10 +99,11 @@ class ImpedanceController:
         self.integral[0], self.integral[1] = i0 + e0 * dt, i1 + e1 * dt
         self.last_force = (f0, f1)
         self.last_error = (e0, e1)
-        t0, t1 = self._feedforward(data, k)
+        t0, t1 = self.feedforward_torque(data, k)
         return np.array([j00 * f0 + j10 * f1 + t0, j01 * f0 + j11 * f1 + t1])
 
-    def _feedforward(self, data: mujoco.MjData, k: int) -> tuple[float, float]:
+    def feedforward_torque(self, data: mujoco.MjData, k: int) -> tuple[float, float]:
+        """tau_ff of the feedforward mode at step ``k`` and the state in ``data``."""
         mode = self.feedforward
         if mode == "gravity":  # g(q) = -M_arm J_com^T g, in Python floats (runs every step)
             mujoco.mj_jacSubtreeCom(self.model, data, self._scratch, 1)

@@ -13,7 +13,7 @@ import numpy as np
 from gymnasium import spaces, utils
 
 from controllers.errors import InvalidParameterError, UnknownNameError
-from controllers.feedforward import check_feedforward, desired_torques, gravity_torque
+from controllers.feedforward import check_feedforward
 from controllers.gains import GAIN_BOUNDS, PAPER_OPTIMUM, ImpedanceGains
 from controllers.impedance import ImpedanceController
 from envs.health import MAX_JOINT_SPEED, divergence
@@ -356,12 +356,6 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         self._site = self.model.site("tip").id
         self._sensor_buf = np.zeros((self.frame_skip, self.model.nsensordata))
         self._jac = np.zeros((3, self.model.nv))
-        self._scratch = np.zeros((3, self.model.nv))
-        self._mqdd = np.zeros(self.model.nv)
-        self._tau_desired = (
-            desired_torques(self.model, self.reference)
-            if action_mode == "torque" and self.feedforward == "desired" else None
-        )
         hz = scenario.force_filter_hz
         self._alpha = None if hz is None else 1.0 - math.exp(-2.0 * math.pi * hz * self._dt_phys)
         self._x_d_list = self.reference.x.tolist()
@@ -643,22 +637,13 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
 
     def _torque_mode(self, k: int) -> tuple[float, float]:
         """tau = tau_ff + action torque, and the tracking-error integral (no impedance law)."""
-        m, d = self.model, self.data
+        d = self.data
         x0, x1 = d.site_xpos[self._site, :2].tolist()
         xd0, xd1 = self._x_d_list[k]
         i0, i1 = self._integral
         dt = self._dt_phys
         self._integral = [i0 + (xd0 - x0) * dt, i1 + (xd1 - x1) * dt]
-        mode = self.feedforward
-        if mode == "gravity":
-            f0, f1 = gravity_torque(m, d, self._scratch).tolist()
-        elif mode == "bias":
-            f0, f1 = d.qfrc_bias.tolist()
-        elif mode == "computed_torque":
-            mujoco.mj_mulM(m, d, self._mqdd, self.reference.qddot[k])
-            f0, f1 = (self._mqdd + d.qfrc_bias).tolist()
-        else:
-            f0, f1 = self._tau_desired[k].tolist()
+        f0, f1 = self.controller.feedforward_torque(d, k)
         e0, e1 = self._extra_torque
         return f0 + e0, f1 + e1
 
