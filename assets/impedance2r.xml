@@ -11,7 +11,11 @@
 -->
 <mujoco model="impedance2r">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
-  <option timestep="0.001" integrator="Euler" gravity="0 -9.81 0"/>
+  <option timestep="0.001" integrator="Euler" gravity="0 -9.81 0">
+    <!-- One kinematic tree and at most one contact: island discovery only costs time (~7 % of
+         a step here) and the results are bit-identical without it. -->
+    <flag island="disable"/>
+  </option>
 
   <visual>
     <global offwidth="1280" offheight="960"/>
