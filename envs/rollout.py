@@ -13,7 +13,7 @@ from controllers.impedance import ImpedanceController
 from envs.health import divergence
 from envs.metrics import SETTLE, force_band, max_position_error
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
-from envs.objective import filter_force, objective
+from envs.objective import filter_force, integrand, objective
 from envs.scenario import Scenario
 
 #: How often (in steps) the rollout checks for divergence; MuJoCo's own warnings are sticky.
@@ -78,6 +78,13 @@ class Trajectory:
     def max_position_error(self) -> float:
         """Largest |x_d - x| on the objective window [m] (inf if it is empty)."""
         return max_position_error(self.x, self.scenario, self.t1)
+
+    def objective_terms(self) -> tuple[float, float]:
+        """The two parts of f_obj: integral of |x_d - x|^2 [m^2 s] and of (Fn - F_d)^2 [N^2 s]."""
+        w = self.window()
+        pos, force = integrand(self.x_d[w], self.x[w], self.fn[w], self.f_d[w])
+        dt = self.scenario.timestep
+        return float(dt * np.sum(pos)), float(dt * np.sum(force))
 
 
 def simulate(

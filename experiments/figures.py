@@ -29,18 +29,26 @@ def _save(fig: plt.Figure, path: Path) -> Path:
     return path
 
 
-def convergence(history: np.ndarray, out: Path, paper: tuple[float, float] | None = None) -> Path:
-    """Fig. 5: best f_obj against the number of evaluations."""
+def convergence(
+    history: np.ndarray,
+    out: Path,
+    paper: tuple[float, float] | None = None,
+    initial: float | None = None,
+) -> Path:
+    """Fig. 5: best f_obj against the number of evaluations (log scale: it spans decades)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     ax.step(history[:, 0], history[:, 1], where="post", label="Bees Algorithm, best so far")
+    if initial is not None:
+        ax.axhline(initial, ls="-.", c="tab:blue", lw=1, label=f"ours, initial gains {initial:.3f}")
     if paper:
         ax.axhline(paper[0], ls=":", c="grey", label=f"paper initial {paper[0]:.3f}")
         ax.axhline(paper[1], ls="--", c="grey", label=f"paper optimum {paper[1]:.3f}")
+    ax.set_yscale("log")
     ax.set_xlabel("objective evaluations")
     ax.set_ylabel("best f_obj")
     ax.set_title("Fig. 5: convergence")
-    ax.legend()
-    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
     return _save(fig, out)
 
 
@@ -75,7 +83,7 @@ def arm(
         ax.annotate(name.upper(), p, textcoords="offset points", xytext=(-12, 4), weight="bold")
     ax.axhline(0, c="saddlebrown", lw=2)
     ax.set_aspect("equal")
-    ax.set_xlim(-0.3, 1.4)
+    ax.set_xlim(-0.5, 1.4)
     ax.set_ylim(-0.1, 1.5)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -155,7 +163,7 @@ def all_figures(
     out = Path(out)
     both = {"initial gains": initial, "optimised gains": best}
     return {
-        "fig5": convergence(history, out / FIGURES["fig5"], paper_f),
+        "fig5": convergence(history, out / FIGURES["fig5"], paper_f, initial.f_obj),
         "fig6": arm(best, out / FIGURES["fig6"]),
         "fig7": force(both, out / FIGURES["fig7"], best.scenario.force),
         "fig8": positions(best, out / FIGURES["fig8"]),

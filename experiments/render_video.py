@@ -58,22 +58,41 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m experiments.render_video",
         description="Render one Impedance2R episode to an MP4 (real time, headless).",
     )
-    p.add_argument("--gains", nargs=3, type=_finite, metavar=("K", "B", "I"),
-                   default=PAPER_OPTIMUM.as_array().tolist(),
-                   help="impedance gains k [N/m], b [N s/m], i [N/(m s)] "
-                        "(default: the paper's optimum)")
+    p.add_argument(
+        "--gains",
+        nargs=3,
+        type=_finite,
+        metavar=("K", "B", "I"),
+        default=PAPER_OPTIMUM.as_array().tolist(),
+        help="impedance gains k [N/m], b [N s/m], i [N/(m s)] (default: the paper's optimum)",
+    )
     p.add_argument("--out", required=True, help="output file, ending in .mp4")
     p.add_argument("--width", type=_size, default=640, help="frame width [px] (default 640)")
     p.add_argument("--height", type=_size, default=480, help="frame height [px] (default 480)")
-    p.add_argument("--fps", type=_positive, default=30.0,
-                   help="frames per second of simulated time (default 30)")
-    p.add_argument("--action-mode", choices=ACTION_MODES, default="gains",
-                   help="gains: hold the gains; offset: fixed gains, zero offset; "
-                        "torque: feedforward only")
-    p.add_argument("--feedforward", choices=FEEDFORWARD_MODES, default="gravity",
-                   help="tau_ff mode (default gravity)")
-    p.add_argument("--duration", type=_positive, default=None,
-                   help="record only the first S seconds (default: the whole episode)")
+    p.add_argument(
+        "--fps",
+        type=_positive,
+        default=30.0,
+        help="frames per second of simulated time (default 30)",
+    )
+    p.add_argument(
+        "--action-mode",
+        choices=ACTION_MODES,
+        default="gains",
+        help="gains: hold the gains; offset: fixed gains, zero offset; torque: feedforward only",
+    )
+    p.add_argument(
+        "--feedforward",
+        choices=FEEDFORWARD_MODES,
+        default="gravity",
+        help="tau_ff mode (default gravity)",
+    )
+    p.add_argument(
+        "--duration",
+        type=_positive,
+        default=None,
+        help="record only the first S seconds (default: the whole episode)",
+    )
     p.add_argument("--camera", default="side", help="camera of the model (default side)")
     p.add_argument("--no-caption", action="store_true", help="no text on the frames")
     return p
@@ -99,9 +118,16 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--fps {args.fps} exceeds the 1000 Hz physics rate")
     try:
         path = record_episode(
-            tuple(args.gains), args.out, feedforward=args.feedforward,
-            action_mode=args.action_mode, width=args.width, height=args.height, fps=args.fps,
-            duration=args.duration, camera_name=args.camera, caption=not args.no_caption,
+            tuple(args.gains),
+            args.out,
+            feedforward=args.feedforward,
+            action_mode=args.action_mode,
+            width=args.width,
+            height=args.height,
+            fps=args.fps,
+            duration=args.duration,
+            camera_name=args.camera,
+            caption=not args.no_caption,
         )
     except (Impedance2RError, ValueError) as err:
         parser.error(str(err))

@@ -174,27 +174,46 @@ def _band_verdict(band: list[float]) -> str:
 
 def _discussion(r: dict) -> str:
     best, red = r["best"], r["reduction"] or 0.0
-    on_bounds = [name for name, hi in (("k", 30.0), ("b", 5.0)) if best[name] > 0.98 * hi]
+    bounds = dict(zip("kbi", r["settings"]["bounds"], strict=True))
+    edges = []
+    for name, (lo, hi) in bounds.items():
+        if min(best[name] - lo, hi - best[name]) < 0.05 * (hi - lo):
+            side = "lower" if best[name] - lo < hi - best[name] else "upper"
+            edges.append(f"{name} = {best[name]:.3g} at its {side} bound")
     text = [
         "## Where we differ from the paper, and why",
         "",
         f"- **Scale of f_obj**: ours starts at {r['initial']['f_obj']:.3f}, the paper's at "
-        "11.096. Eq. 12 integrates squared newtons, so f_obj is dominated by the force error, "
-        "above all the impact when the overshooting tip first hits the wall before 5 s (see "
-        "docs/contact_study.md): its size depends on the contact stiffness, which the paper "
-        "does not give, and on the unknown geometry of Fig. 3.",
+        "11.096. Eq. 12 integrates squared newtons, so f_obj is almost all force error: at the "
+        "initial gains most of it accrues on the slide B -> C, where the arm's inertia "
+        "(not compensated by the gravity feedforward) couples the sliding motion into the "
+        "normal force, the rest at the impact when the overshooting tip first hits the wall "
+        "before 5 s (split in docs/contact_study.md). Both depend on the contact stiffness, "
+        "which the paper does not give (the study moves MuJoCo's contact time constant 4x), "
+        "and on the unknown geometry of Fig. 3.",
         f"- **Reduction**: {red * 100:.1f} % here against the paper's 57 %."
         + (" We do not reach 57 %." if red < 0.57 else " We reach the paper's 57 %."),
     ]
-    if on_bounds:
+    terms = r.get("objective_terms")
+    if terms:
+        b, i = terms["best"], terms["initial"]
         text.append(
-            f"- **The optimum sits on the gain bounds** ({', '.join(on_bounds)} at the upper "
-            "limit): in our MuJoCo scenario more stiffness and damping always track better, "
-            "because the only penalty for them is the contact impact, which they reduce. The "
-            "paper's optimum lies inside the bounds (k = 25.1, b = 2.42), which needs a cost "
-            "that grows with the gains: e.g. a stiffer or undamped analytic wall (impacts that "
-            "grow with approach speed and stiffness), actuator limits or saturation, a force "
-            "sensor with lag, or a larger integration step with Euler at high gains; none is "
-            "stated in the paper."
+            f"- **What the optimiser trades**: Eq. 12 adds m^2 s to N^2 s, so 1 cm of path error "
+            "weighs as much as 0.01 N of force error. At the initial gains the position term is "
+            f"{i['position_m2s']:.4f} and the force term {i['force_N2s']:.4f}; at the optimum "
+            f"{b['position_m2s']:.4f} and {b['force_N2s']:.4f}, with a largest path error of "
+            f"{r['max_position_error_m'] * 1e3:.0f} mm on the contact window."
+        )
+    if edges:
+        text.append(
+            f"- **The optimum sits at the edge of the search box** ({'; '.join(edges)}). A soft "
+            "spring stops fighting the wall (with k ~ 0 the push F_d n alone sets Fn = F_d) and "
+            "a strong damper follows the desired velocity, so the force error, which dominates "
+            "f_obj, nearly vanishes while the path error, which Eq. 12 barely weighs, grows. The "
+            "paper's optimum (25.1, 2.42, 0.54) lies inside the box, which needs a cost that "
+            "grows as k falls: for instance positions in millimetres (a 10^6 larger position "
+            "weight), a wall model in which the penetration, not the commanded push, sets Fn, or "
+            "a penalty on leaving the path; none is stated in the paper. The benchmark keeps "
+            "Eq. 12 as printed and reports this."
         )
     return "\n".join(text)

@@ -359,6 +359,10 @@ def main(argv: list[str] | None = None) -> int:
         },
         "paper_optimum_in_our_scenario": _gains_dict(PAPER_OPTIMUM.as_array(), paper_opt.f_obj)
         | {"force_band_N": _band(paper_opt)},
+        "objective_terms": {
+            name: dict(zip(("position_m2s", "force_N2s"), tr.objective_terms(), strict=True))
+            for name, tr in (("initial", initial), ("best", best))
+        },
         "initial_force_band_N": _band(initial),
         "initial_max_position_error_m": initial.max_position_error(),
         "ablation": rows,

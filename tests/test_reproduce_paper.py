@@ -11,9 +11,24 @@ import pytest
 from experiments import reproduce_paper
 from experiments.figures import FIGURES
 
-KEYS = ("initial", "best", "reduction", "evaluations", "cycles", "seed", "history",
-        "force_band_N", "max_position_error_m", "contact_time_s", "wall_time_s", "scenario",
-        "versions", "paper", "ablation", "reference_check")
+KEYS = (
+    "initial",
+    "best",
+    "reduction",
+    "evaluations",
+    "cycles",
+    "seed",
+    "history",
+    "force_band_N",
+    "max_position_error_m",
+    "contact_time_s",
+    "wall_time_s",
+    "scenario",
+    "versions",
+    "paper",
+    "ablation",
+    "reference_check",
+)
 
 
 @pytest.fixture(scope="module")
@@ -38,8 +53,12 @@ def test_results_have_the_keys_and_sane_values(quick):
     lo, hi = r["force_band_N"]
     assert 40 < lo <= hi < 60
     assert r["initial"]["f_obj"] == pytest.approx(3.558, rel=0.01)  # docs quote this number
-    assert [row["feedforward"] for row in r["ablation"]] == ["gravity", "bias",
-                                                             "computed_torque", "desired"]
+    assert [row["feedforward"] for row in r["ablation"]] == [
+        "gravity",
+        "bias",
+        "computed_torque",
+        "desired",
+    ]
     assert r["paper"]["best"]["f_obj"] == 4.771782226
     assert r["versions"]["mujoco"].startswith("4.")
 
@@ -99,16 +118,74 @@ def test_resume_refuses_other_settings(tmp_path):
     ],
 )
 def test_bad_flags_exit_non_zero_with_a_message(flags, message):
-    proc = subprocess.run([sys.executable, "-m", "experiments.reproduce_paper", *flags],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "experiments.reproduce_paper", *flags],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
     assert message in proc.stderr
 
 
 def test_help_explains_every_flag():
-    proc = subprocess.run([sys.executable, "-m", "experiments.reproduce_paper", "--help"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "experiments.reproduce_paper", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0
-    for flag in ("--quick", "--evals", "--seed", "--threads", "--out", "--feedforward",
-                 "--no-video", "--resume", "--stop-after", "--ablation-evals"):
+    for flag in (
+        "--quick",
+        "--evals",
+        "--seed",
+        "--threads",
+        "--out",
+        "--feedforward",
+        "--no-video",
+        "--resume",
+        "--stop-after",
+        "--ablation-evals",
+    ):
         assert flag in proc.stdout
+
+
+def test_ctrl_c_writes_partial_results_and_exits_cleanly(tmp_path):
+    """A real SIGINT mid-run: partial results.json and report, exit status 130, no traceback."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "experiments.reproduce_paper",
+            "--evals",
+            "5000",
+            "--ablation-evals",
+            "0",
+            "--no-video",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ.copy(),
+    )
+    ckpt = out / "checkpoint.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if ckpt.exists() and len(ckpt.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    r = json.loads((out / "results.json").read_text())
+    assert r["partial"] and 0 < r["evaluations"] < 5000
+    assert "PARTIAL" in (out / "report.md").read_text()
