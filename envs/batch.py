@@ -229,7 +229,9 @@ def _evaluate_compiled(
             if diverged:
                 value, k1 = math.inf, None
             else:
-                value, k1 = objective(ref.x, x, fn, ref.force, found > 0, dt)
+                value, k1 = objective(
+                    ref.x, x, fn, ref.force, found > 0, dt, scenario.position_weight
+                )
             f[start + j] = value
             if records and _worth_keeping(kept, value, records):
                 kept.append(
@@ -326,7 +328,9 @@ def _evaluate_lockstep(
     for j in range(nsim):
         fn_j = filter_force(fn[j], dt, scenario.force_filter_hz)
         if alive[j]:
-            value, k1 = objective(ref.x, x[j], fn_j, ref.force, found[j] > 0, dt)
+            value, k1 = objective(
+                ref.x, x[j], fn_j, ref.force, found[j] > 0, dt, scenario.position_weight
+            )
         else:
             value, k1 = math.inf, None
         f[j] = value

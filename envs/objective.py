@@ -54,14 +54,16 @@ def objective(
     f_d: np.ndarray,
     in_contact: np.ndarray,
     dt: float,
+    position_weight: float = 1.0,
 ) -> tuple[float, int | None]:
     """f_obj of Eq. 12 over the window [t1, t2) and the index of t1.
 
-    Returns +inf (and None) when the tip never touches the wall: an empty window must not look
-    like a perfect score.
+    ``position_weight`` [N^2/m^2] multiplies the position term; 1 is Eq. 12 as printed (metres
+    and newtons added as they are). Returns +inf (and None) when the tip never touches the
+    wall: an empty window must not look like a perfect score.
     """
     k1 = contact_index(in_contact)
     if k1 is None:
         return math.inf, None
     pos, force = integrand(x_d[k1:], x[k1:], fn[k1:], f_d[k1:])
-    return float(dt * (np.sum(pos) + np.sum(force))), k1
+    return float(dt * (position_weight * np.sum(pos) + np.sum(force))), k1

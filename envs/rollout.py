@@ -138,12 +138,18 @@ def simulate(
     diverged = bool(message)
     fn_measured = filter_force(fn, scenario.timestep, scenario.force_filter_hz)
     if diverged:
-        f_obj, k1 = math.inf, None
+        f_obj = math.inf
         hits = np.flatnonzero(found[:steps] > 0)
         k1 = int(hits[0]) if hits.size else None
     else:
         f_obj, k1 = objective(
-            reference.x, x, fn_measured, reference.force, found > 0, scenario.timestep
+            reference.x,
+            x,
+            fn_measured,
+            reference.force,
+            found > 0,
+            scenario.timestep,
+            scenario.position_weight,
         )
         if k1 is None:
             message = "the tip never touched the wall"

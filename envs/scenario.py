@@ -57,6 +57,8 @@ class Scenario:
         elbow: "up" or "down" inverse-kinematics branch.
         force_filter_hz: bandwidth of a first-order force sensor that filters Fn before it enters
             the objective; None uses the raw contact force.
+        position_weight: weight of the position term of Eq. 12 [N^2/m^2]; 1 is the paper's sum
+            of m^2 and N^2 as printed, 1e6 reads positions in millimetres.
     """
 
     link_lengths: tuple[float, float] = (1.0, 1.0)
@@ -79,6 +81,7 @@ class Scenario:
     friction: float = 0.0
     elbow: str = "up"
     force_filter_hz: float | None = None
+    position_weight: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("link_lengths", "link_masses", "solref", "solimp"):
@@ -293,6 +296,7 @@ def _validate(s: Scenario) -> None:
         "force",
         "timestep",
         "friction",
+        "position_weight",
     ):
         _check(_finite(getattr(s, name)), name, getattr(s, name), "a finite number")
     _check(
@@ -327,6 +331,7 @@ def _validate(s: Scenario) -> None:
     )
     _check(s.force >= 0, "force", s.force, ">= 0 [N]")
     _check(s.friction >= 0, "friction", s.friction, ">= 0 (0 = frictionless)")
+    _check(s.position_weight >= 0, "position_weight", s.position_weight, ">= 0 [N^2/m^2]")
     _check(s.integrator in INTEGRATORS, "integrator", s.integrator, f"one of {INTEGRATORS}")
     _check(s.elbow in ("up", "down"), "elbow", s.elbow, "'up' or 'down'")
     _check(

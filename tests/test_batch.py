@@ -71,6 +71,20 @@ def test_records_of_the_best(scenario):
     assert best.t1 == pytest.approx(tr.t1) and not best.diverged
 
 
+def test_position_weight_applies_everywhere():
+    s = Scenario(position_weight=1e4)
+    tr = simulate((25, 3, 0), s)
+    pos, force = tr.objective_terms()
+    assert tr.f_obj == pytest.approx(1e4 * pos + force, rel=1e-12)
+    assert tr.f_obj > simulate((25, 3, 0)).f_obj
+    np.testing.assert_allclose(evaluate([[25.0, 3.0, 0.0]], s), [tr.f_obj], rtol=1e-12)
+    np.testing.assert_allclose(
+        evaluate([[25.0, 3.0, 0.0]], s, feedforward="bias"),
+        [simulate((25, 3, 0), s, feedforward="bias").f_obj],
+        rtol=1e-12,
+    )
+
+
 def test_force_filter_applies_in_batch_too():
     s = Scenario(force_filter_hz=20.0)
     np.testing.assert_allclose(

@@ -95,6 +95,7 @@ def test_reference_is_read_only(scenario):
         ({"link_lengths": (1.0, 0.0)}, "link_lengths"),
         ({"link_masses": (5.0, -1.0)}, "link_masses"),
         ({"force_filter_hz": 0.0}, "force_filter_hz"),
+        ({"position_weight": -1.0}, "position_weight"),
         ({"c_above": 2.0}, "point C"),
     ],
 )
