@@ -5,36 +5,21 @@
 Both envs are built with ``gym.make`` (so with Gymnasium's default wrappers: PassiveEnvChecker,
 OrderEnforcing, TimeLimit) and stepped with pre-sampled random actions, resetting at episode
 ends; the timed runs of the envs are interleaved and the best of ``--repeats`` is kept.
-Physics steps/s = env steps/s x frame_skip. Impedance2R runs its impedance law in Python at
-every physics step (1 kHz); Reacher runs ``mj_step`` with ``nstep=frame_skip`` in C.
-
-Reacher-v5 lives in ``gymnasium.envs.mujoco``, whose package ``__init__`` imports ``glfw`` and
-``imageio`` for its on-screen viewer. Neither is a dependency of this project (its rendering is
-offscreen), so when they are missing this script puts empty stand-in modules in ``sys.modules``
-before ``gym.make("Reacher-v5")``; only the human viewer would need them.
+Physics steps/s = env steps/s x frame_skip. Both are ``gymnasium.envs.mujoco.MujocoEnv``
+subclasses; Impedance2R runs its impedance law in Python at every physics step (1 kHz, between
+``mj_step1`` and ``mj_step2``); Reacher runs ``mj_step`` with ``nstep=frame_skip`` in C.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import platform
 import sys
 import time
-import types
 
 import gymnasium as gym
 
 import envs  # noqa: F401  (registers Impedance2R-v0)
-
-
-def _allow_gymnasium_mujoco_import() -> list[str]:
-    stubbed = []
-    for name in ("glfw", "imageio"):
-        if importlib.util.find_spec(name) is None:
-            sys.modules[name] = types.ModuleType(name)
-            stubbed.append(name)
-    return stubbed
 
 
 class _Bench:
@@ -72,7 +57,6 @@ def main(argv: list[str] | None = None) -> int:
     if not args.seconds > 0 or args.repeats < 1:
         p.error("--seconds must be > 0 and --repeats >= 1")
 
-    stubbed = _allow_gymnasium_mujoco_import()
     benches = {
         "Impedance2R-v0 (frame_skip 10, default)": _Bench("Impedance2R-v0"),
         "Impedance2R-v0 (frame_skip 2)": _Bench("Impedance2R-v0", frame_skip=2,
@@ -88,8 +72,6 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(f"python {platform.python_version()}, gymnasium {gym.__version__}, "
           f"{platform.processor() or platform.machine()}")
-    if stubbed:
-        print(f"(stand-in modules for {', '.join(stubbed)} so that gymnasium.envs.mujoco imports)")
     print(f"{'env':45s} {'env steps/s':>12s} {'physics steps/s':>16s}")
     for name, r in rows.items():
         print(f"{name:45s} {r['env_steps_per_s']:12,.0f} {r['physics_steps_per_s']:16,.0f}")

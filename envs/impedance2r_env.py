@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import warnings
 from collections import deque
 from collections.abc import Mapping
 from typing import Any, ClassVar
@@ -11,7 +13,10 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces, utils
+from gymnasium.envs.mujoco import MujocoEnv
+from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
+from assets import ARM_XML
 from controllers.errors import InvalidParameterError, UnknownNameError
 from controllers.feedforward import check_feedforward
 from controllers.gains import GAIN_BOUNDS, PAPER_OPTIMUM, ImpedanceGains
@@ -20,12 +25,13 @@ from envs.health import MAX_JOINT_SPEED, divergence
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import integrand
 from envs.registration import DEFAULT_FRAME_SKIP
+from envs.rendering import overlay_markers
 from envs.rollout import CHECK_EVERY
 from envs.scenario import PHASES, Scenario
 
 ACTION_MODES: tuple[str, ...] = ("gains", "offset", "torque")
 OBJECTIVE_WINDOWS: tuple[str, ...] = ("contact", "episode")
-RENDER_MODES: tuple[str, ...] = ("rgb_array", "depth_array", "rgbd_tuple")
+RENDER_MODES: tuple[str, ...] = ("human", "rgb_array", "depth_array", "rgbd_tuple")
 DEFAULT_SIZE = 480
 #: Free-camera settings used when neither ``camera_name`` nor ``camera_id`` is given.
 DEFAULT_CAMERA_CONFIG: dict[str, Any] = {
@@ -82,7 +88,7 @@ def _finite_vector(value: object, n: int, name: str) -> np.ndarray:
     return arr
 
 
-class Impedance2REnv(gym.Env, utils.EzPickle):
+class Impedance2REnv(MujocoEnv, utils.EzPickle):
     r"""A 2R planar arm that pushes 50 N on a wall inclined at 65 deg while sliding along it.
 
     ## Description
@@ -95,6 +101,13 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
     tau = J^T F + tau_ff) runs at **every physics step**, between ``mj_step1`` and ``mj_step2``,
     exactly as in ``envs.simulate``. One env step is ``frame_skip`` physics steps (default 10,
     so ``dt`` = 0.01 s and an episode is 1200 env steps) with the action held.
+
+    The env is a ``gymnasium.envs.mujoco.MujocoEnv``: it has its ``model``, ``data``,
+    ``frame_skip``, ``dt``, ``init_qpos``/``init_qvel``, ``set_state``, ``state_vector``,
+    ``get_body_com``, ``reset`` (through ``reset_model``), ``mujoco_renderer``, ``render`` and
+    ``close``. The model is built by ``envs.make_model(scenario)`` (or read from ``xml_file``);
+    ``step`` is the env's own, since the impedance law must run inside every physics step
+    (``MujocoEnv.do_simulation`` holds ``ctrl`` over plain ``mj_step`` calls).
 
     ## Action Space
     ``Box(-1, 1, (n,), float64)`` in every mode (float64 so that a gain set maps onto an action
@@ -164,7 +177,8 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
     summed over the ``frame_skip`` physics steps k of the env step that lie in the objective
     window, with the integrand of ``envs.objective.integrand`` (Eq. 12):
 
-    - *reward_position* = -dt_phys * sum |x_d[k] - x[k]|^2 (nominal x_d, tip before the step),
+    - *reward_position* = -dt_phys * w * sum |x_d[k] - x[k]|^2 (nominal x_d, tip before the
+      step; w = ``scenario.position_weight``, 1 as in the paper),
     - *reward_force* = -dt_phys * sum (Fn[k] - F_d[k])^2,
     - *reward_force_limit* = -``force_limit_penalty`` * dt_phys * (number of physics steps with
       Fn > ``force_limit``); 0 by default (no limit),
@@ -234,15 +248,19 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
     ``camera_name=None`` and ``camera_id=None`` the free camera of ``default_camera_config`` is
     used. ``xml_file`` must keep the names of ``assets/impedance2r.xml`` and match the scenario.
 
-    Rendering is offscreen only (``import envs`` selects ``MUJOCO_GL=egl`` when no display is
-    present); the renderer is created on the first ``render()`` call. For a window use
-    ``gym.make(..., render_mode="human")``, which applies Gymnasium's ``HumanRendering`` wrapper.
+    Rendering is Gymnasium's ``MujocoRenderer`` (``self.mujoco_renderer``); its viewer, and with
+    it the OpenGL context, is created on the first ``render()`` call. ``"rgb_array"``,
+    ``"depth_array"`` (metres, without overlays) and ``"rgbd_tuple"`` (one frame: its depth
+    shows the overlays too) render offscreen (``import envs`` selects ``MUJOCO_GL=egl`` when no
+    display is present); ``"human"`` opens Gymnasium's MuJoCo window viewer (glfw, needs a
+    display). The overlays are markers of the viewer (``envs.rendering.overlay_markers``);
+    shadows and reflections are off.
 
     ## Version History
     * v0: initial version.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {
+    metadata: ClassVar[dict[str, Any]] = {  # per instance: render_fps = 1 / dt
         "render_modes": list(RENDER_MODES),
         "render_fps": round(1.0 / (Scenario().timestep * DEFAULT_FRAME_SKIP)),
     }
@@ -313,7 +331,6 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         if camera_name is not None and camera_id is not None:
             raise InvalidParameterError("camera_id", camera_id, "None when camera_name is given")
         self.action_mode = action_mode
-        self.frame_skip = int(frame_skip)
         self.feedforward = check_feedforward(feedforward)
         self.fixed_gains = (
             fixed_gains if isinstance(fixed_gains, ImpedanceGains)
@@ -328,17 +345,33 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         self.terminate_on_force_limit = bool(terminate_on_force_limit)
         self.divergence_penalty = float(divergence_penalty)
         self.xml_file = xml_file
+        self.default_camera_config = (
+            DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config
+        )
+        self.overlays = bool(overlays)
+        self.max_geom = int(max_geom)
+        self._trail: deque[tuple[float, float]] = deque(maxlen=2000)
 
-        # -- simulation (the MujocoEnv attributes: model, data, init_qpos, init_qvel) ---------
-        if xml_file is None:
-            self.model = make_model(scenario)
-        else:
-            self.model = mujoco.MjModel.from_xml_path(str(xml_file))
-        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, int(width))
-        self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, int(height))
-        self.data = mujoco.MjData(self.model)
-        self.init_qpos = scenario.initial_qpos().astype(np.float64)
-        self.init_qvel = np.zeros(self.model.nv)
+        # -- MujocoEnv: model and data (_initialize_simulation), init_qpos/qvel, action space
+        # (_set_action_space), frame_skip, dt and the renderer. render_fps is set afterwards, from
+        # dt (MujocoEnv checks a render_fps in metadata against dt, and frame_skip varies).
+        self.metadata = {"render_modes": list(RENDER_MODES)}
+        observation_space = spaces.Box(
+            -np.inf, np.inf, shape=(len(OBSERVATION_NAMES),), dtype=np.float64
+        )
+        model_path = (
+            str(ARM_XML) if xml_file is None
+            else os.path.abspath(os.path.expanduser(os.fspath(xml_file)))
+        )
+        MujocoEnv.__init__(
+            self, model_path, int(frame_skip), observation_space=observation_space,
+            render_mode=render_mode, width=int(width), height=int(height), camera_id=camera_id,
+            camera_name=camera_name, default_camera_config=self.default_camera_config,
+            max_geom=self.max_geom,
+        )
+        self.metadata = {"render_modes": list(RENDER_MODES), "render_fps": round(1.0 / self.dt)}
+
+        # -- the task --------------------------------------------------------------------------
         self.reference = scenario.reference()
         self._n = self.reference.n
         self._dt_phys = float(self.model.opt.timestep)
@@ -362,39 +395,45 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         self._xdot_d_list = self.reference.xdot.tolist()
         self._f_d_list = self.reference.force.tolist()
 
-        # -- spaces -----------------------------------------------------------------------------
-        n_act = 3 if action_mode == "gains" else 2
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float64)
-        self.observation_space = spaces.Box(
-            -np.inf, np.inf, shape=(len(OBSERVATION_NAMES),), dtype=np.float64
-        )
-        self.metadata = {
-            "render_modes": list(RENDER_MODES),
-            "render_fps": round(1.0 / self.dt),
-        }
-
-        # -- rendering (created lazily on the first render() call) -------------------------------
-        self.render_mode = render_mode
-        self.width, self.height = int(width), int(height)
-        self.camera_name, self.camera_id = camera_name, camera_id
-        self.default_camera_config = (
-            DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config
-        )
-        self.overlays = bool(overlays)
-        self.max_geom = int(max_geom)
-        self.mujoco_renderer = None
-        self._trail: deque[tuple[float, float]] = deque(maxlen=2000)
-
         self._reset_episode_state()
-        initial_state(self.model, scenario, self.data)
         self._kinematics()
 
-    # -- MujocoEnv-style helpers -------------------------------------------------------------------
-    @property
-    def dt(self) -> float:
-        """Duration of one env step [s]: ``timestep * frame_skip``."""
-        return self._dt_phys * self.frame_skip
+    # -- MujocoEnv hooks ---------------------------------------------------------------------------
+    def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """The scenario's model (``envs.make_model``, or ``xml_file``) and data at rest at A."""
+        if self.xml_file is None:
+            model = make_model(self.scenario)
+            # As MujocoEnv: grow (never shrink) the offscreen framebuffer to the image size.
+            model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
+            model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
+            data = mujoco.MjData(model)
+        else:
+            model, data = super()._initialize_simulation()
+        initial_state(model, self.scenario, data)  # so MujocoEnv's init_qpos is the start at A
+        return model, data
 
+    def _set_action_space(self) -> spaces.Box:
+        n_act = 3 if self.action_mode == "gains" else 2
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float64)
+        return self.action_space
+
+    def reset_model(self) -> np.ndarray:
+        """The start of the scenario (see Starting State), after MujocoEnv's ``mj_resetData``."""
+        qpos, qvel = self.init_qpos, self.init_qvel
+        s = self.reset_noise_scale
+        if s > 0:
+            rng = self.np_random
+            qpos = qpos + rng.uniform(-s, s, size=self.model.nq)
+            qvel = qvel + rng.uniform(-s, s, size=self.model.nv)
+        self.set_state(qpos, qvel)
+        self._reset_episode_state()
+        self._kinematics()
+        return self._observation()
+
+    def _get_reset_info(self) -> dict[str, Any]:
+        return self._info(0.0, 0.0, 0.0, 0.0, False, False, "")
+
+    # -- properties ------------------------------------------------------------------------------
     @property
     def episode_steps(self) -> int:
         """Env steps that cover the whole scenario (the ``TimeLimit`` it needs)."""
@@ -410,46 +449,16 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         """The impedance gains in force."""
         return self.controller.gains
 
-    def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
-        """Sets qpos and qvel (as ``MujocoEnv.set_state``) and recomputes derived quantities."""
-        qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
-        if qpos.shape != (self.model.nq,) or qvel.shape != (self.model.nv,):
-            raise InvalidParameterError(
-                "qpos/qvel", (qpos.shape, qvel.shape),
-                f"shapes ({self.model.nq},), ({self.model.nv},)",
-            )
-        self.data.qpos[:] = qpos
-        self.data.qvel[:] = qvel
-        mujoco.mj_forward(self.model, self.data)
-
-    def state_vector(self) -> np.ndarray:
-        """qpos and qvel concatenated (as ``MujocoEnv.state_vector``)."""
-        return np.concatenate([self.data.qpos.flat, self.data.qvel.flat])
-
-    def get_body_com(self, body_name: str) -> np.ndarray:
-        """Cartesian position of a body frame (as ``MujocoEnv.get_body_com``)."""
-        return self.data.body(body_name).xpos
-
     # -- Gymnasium API -----------------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Restores the start of the scenario (see Starting State); ``options`` takes no keys."""
-        super().reset(seed=seed)
         if options:
             raise InvalidParameterError("options", options, "None or {} (no reset options)")
-        # mj_resetData inside clears qpos, qvel, act, warnings, time and the warm start.
-        initial_state(self.model, self.scenario, self.data)
-        s = self.reset_noise_scale
-        if s > 0:
-            rng = self.np_random
-            self.data.qpos[:] = self.init_qpos + rng.uniform(-s, s, size=self.model.nq)
-            self.data.qvel[:] = self.init_qvel + rng.uniform(-s, s, size=self.model.nv)
-            mujoco.mj_forward(self.model, self.data)
-        self._reset_episode_state()
-        self._kinematics()
-        info = self._info(0.0, 0.0, 0.0, 0.0, False, False, "")
-        return self._observation(), info
+        # MujocoEnv.reset: seeds, mj_resetData (qpos, qvel, act, warnings, time, warm start),
+        # reset_model(), _get_reset_info() and, in "human" mode, a frame.
+        return super().reset(seed=seed, options=options)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Runs ``frame_skip`` physics steps with the action held (see the class docstring)."""
@@ -537,7 +546,8 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
                     ref.force[k0 + lo:k0 + hi],
                 )
                 dt = self._dt_phys
-                r_pos, r_force = -dt * sum(pos.tolist()), -dt * sum(force.tolist())
+                w = self.scenario.position_weight  # 1 = Eq. 12 as printed
+                r_pos, r_force = -dt * w * sum(pos.tolist()), -dt * sum(force.tolist())
         over = False
         if self.force_limit is not None:
             n_over = int(np.count_nonzero(fn > self.force_limit))
@@ -554,32 +564,47 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
         if self.render_mode is not None:
             self._record_trail()
         info = self._info(r_pos, r_force, r_limit, r_div, touched, over, reason)
+        if self.render_mode == "human":
+            self.render()
         return observation, reward, terminated, False, info
 
     def render(self) -> np.ndarray | tuple[np.ndarray, np.ndarray] | None:
-        """An image of the current state in ``render_mode`` (None when it is None)."""
+        """An image of the current state in ``render_mode`` (None when it is None, or "human")."""
         if self.render_mode is None:
             gym.logger.warn(
                 "render() called without a render_mode; pass render_mode='rgb_array' to gym.make."
             )
             return None
-        if self.mujoco_renderer is None:
-            from envs.rendering import Impedance2RRenderer  # lazy: no GL context until needed
-
-            self.mujoco_renderer = Impedance2RRenderer(
-                self.model, self.scenario, width=self.width, height=self.height,
-                camera_name=self.camera_name, camera_id=self.camera_id,
-                default_camera_config=self.default_camera_config, max_geom=self.max_geom,
+        if self.mujoco_renderer is None:  # closed: a new renderer, as MujocoEnv.__init__ makes
+            self.mujoco_renderer = MujocoRenderer(
+                self.model, self.data, self.default_camera_config, self.width, self.height,
+                self.max_geom, self.camera_id, self.camera_name,
             )
-        return self.mujoco_renderer.render(
-            self.data, self.render_mode, self.overlay_state() if self.overlays else None
-        )
+        self._check_camera()
+        if self.render_mode == "human" and self.mujoco_renderer.viewer is None:
+            _check_display()  # glfw would abort the process (a C assertion) without a display
+        viewer = self.mujoco_renderer._get_viewer(self.render_mode)  # created on the first frame
+        # Gymnasium makes a viewer's context current only when one env holds several; several
+        # envs of one process each hold their own, so select it before every frame.
+        viewer.make_context_current()
+        flags = viewer.scn.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0  # ~5x faster on a CPU renderer (llvmpipe)
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        if self.overlays and self.render_mode != "depth_array":
+            room = viewer.scn.maxgeom - self.model.ngeom - self.model.nsite - 16
+            for marker in overlay_markers(self.scenario, self.overlay_state(), room):
+                viewer.add_marker(**marker)
+        frame = super().render()
+        if self.render_mode == "depth_array":
+            return self._depth_in_metres(frame)
+        if self.render_mode == "rgbd_tuple":
+            return frame[0], self._depth_in_metres(frame[1])
+        return frame
 
     def close(self) -> None:
-        """Frees the renderer's OpenGL context, if one was created."""
-        if self.mujoco_renderer is not None:
-            self.mujoco_renderer.close()
-            self.mujoco_renderer = None
+        """Frees the renderer's OpenGL contexts (a later ``render()`` creates new ones)."""
+        super().close()
+        self.mujoco_renderer = None
 
     # -- what viewers and recorders read ----------------------------------------------------------
     def overlay_state(self) -> dict[str, Any]:
@@ -705,11 +730,49 @@ class Impedance2REnv(gym.Env, utils.EzPickle):
             info["torque"] = np.array(self._extra_torque)
         return info
 
+    def _check_camera(self) -> None:
+        """Raises ValueError for a camera the model lacks (MujocoRenderer falls back silently)."""
+        m = self.model
+        if self.camera_name is not None and self.mujoco_renderer.camera_id < 0:
+            names = tuple(m.camera(i).name for i in range(m.ncam))
+            raise ValueError(f"unknown camera {self.camera_name!r}; the model has {names}")
+        if self.camera_id is not None and not -1 <= self.camera_id < m.ncam:
+            raise ValueError(f"camera_id={self.camera_id} is out of range [-1, {m.ncam})")
+
+    def _depth_in_metres(self, depth: np.ndarray) -> np.ndarray:
+        """The viewer's depth buffer as distances [m], as ``mujoco.Renderer`` returns them."""
+        extent = self.model.stat.extent
+        near, far = self.model.vis.map.znear * extent, self.model.vis.map.zfar * extent
+        viewer = self.mujoco_renderer.viewer
+        z = depth.astype(np.float64)  # in [0, 1]
+        if viewer.con.readDepthMap == mujoco.mjtDepthMap.mjDEPTH_ZERONEAR:
+            z = 1.0 - z  # as mjDEPTH_ZEROFAR: 1 at the near plane, 0 at the far plane
+        if viewer.scn.camera[0].orthographic:
+            return (far - z * (far - near)).astype(np.float32)
+        return (far * near / (z * (far - near) + near)).astype(np.float32)
+
     def _record_trail(self) -> None:
         x0, x1 = self.data.site_xpos[self._site, :2].tolist()
         trail = self._trail
         if not trail or (x0 - trail[-1][0]) ** 2 + (x1 - trail[-1][1]) ** 2 > 1e-5:
             trail.append((x0, x1))
+
+
+def _check_display() -> None:
+    """Raises RuntimeError when glfw cannot start (no display), before a window is attempted."""
+    import glfw
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # glfw warns with its error message; ours says more
+        try:
+            ok = glfw.init()
+        except glfw.GLFWError:
+            ok = False
+    if not ok:
+        raise RuntimeError(
+            "render_mode='human' needs a display: glfw could not initialise (no DISPLAY or "
+            "WAYLAND_DISPLAY?); render offscreen with render_mode='rgb_array' instead."
+        )
 
 
 def _check_int(value: object, name: str, minimum: int) -> None:

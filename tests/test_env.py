@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import pickle
 import subprocess
 import sys
-import types
 import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.utils.env_checker import check_env
+from gymnasium.utils.passive_env_checker import env_render_passive_checker
 
 import envs
 from controllers import PAPER_INITIAL, PAPER_OPTIMUM, ImpedanceGains
@@ -92,6 +92,22 @@ def test_async_vector_env_steps_and_resets():
         vec.close()
 
 
+def test_is_a_gymnasium_mujoco_env():
+    env = gym.make(ENV_ID)
+    assert isinstance(env.unwrapped, MujocoEnv)
+    u = env.unwrapped
+    assert u.dt == u.model.opt.timestep * u.frame_skip == 0.01
+    np.testing.assert_array_equal(u.init_qpos, Scenario().initial_qpos())
+    env.close()
+
+
+def test_human_mode_is_native_and_lazy():
+    env = gym.make(ENV_ID, render_mode="human")  # no HumanRendering wrapper around it
+    assert env.unwrapped.render_mode == "human" and env.render_mode == "human"
+    assert env.unwrapped.mujoco_renderer.viewer is None  # no window before the first frame
+    env.close()
+
+
 def test_pickles_through_ezpickle():
     env = Impedance2REnv(action_mode="offset", max_offset=0.02, frame_skip=5)
     clone = pickle.loads(pickle.dumps(env))
@@ -111,7 +127,17 @@ def test_check_env_passes_with_only_allowed_warnings(kwargs):
     env = gym.make(ENV_ID, **kwargs).unwrapped  # with a spec, so render modes are checked too
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(env)
+        # check_env's render check makes an env in every declared mode and resets it, and a
+        # "human" reset opens a window (no display here): the offscreen modes are checked below,
+        # exactly as check_env does.
+        check_env(env, skip_render_check=True)
+        for mode in env.metadata["render_modes"]:
+            if mode == "human":
+                continue
+            new_env = env.spec.make(render_mode=mode)
+            new_env.reset()
+            env_render_passive_checker(new_env)
+            new_env.close()
     unexpected = [
         str(w.message) for w in caught if not any(a in str(w.message) for a in ALLOWED_WARNINGS)
     ]
@@ -119,12 +145,7 @@ def test_check_env_passes_with_only_allowed_warnings(kwargs):
 
 
 @pytest.mark.parametrize("noise", [0.0, 0.01])
-def test_check_mujoco_reset_state(noise, monkeypatch):
-    # gymnasium.envs.mujoco imports glfw and imageio for its human viewer; neither is a
-    # dependency of this project (rendering is offscreen), so stand-ins are used if absent.
-    for name in ("glfw", "imageio"):
-        if importlib.util.find_spec(name) is None:
-            monkeypatch.setitem(sys.modules, name, types.ModuleType(name))
+def test_check_mujoco_reset_state(noise):
     from gymnasium.envs.mujoco.utils import check_mujoco_reset_state
 
     env = Impedance2REnv(reset_noise_scale=noise)
@@ -158,6 +179,7 @@ def test_reward_terms_sum_exactly_to_reward():
     [
         (Scenario(), PAPER_INITIAL, 7, "gravity"),  # 12000 / 7: a partial last env step
         (Scenario(force_filter_hz=20.0), PAPER_OPTIMUM, 10, "bias"),
+        (Scenario(position_weight=1e4), PAPER_INITIAL, 10, "gravity"),
     ],
 )
 def test_return_matches_f_obj_for_other_settings(scenario, gains, frame_skip, feedforward):
@@ -310,7 +332,7 @@ def test_episode_window_scores_the_approach():
         ({"frame_skip": 0}, InvalidParameterError),
         ({"max_offset": -0.1}, InvalidParameterError),
         ({"reset_noise_scale": math.nan}, InvalidParameterError),
-        ({"render_mode": "human"}, UnknownNameError),
+        ({"render_mode": "ansi"}, UnknownNameError),
         ({"scenario": {"force": -1.0}}, InvalidParameterError),
     ],
 )

@@ -36,11 +36,28 @@ def test_renderer_is_created_lazily_and_closed():
     e = Impedance2REnv(render_mode="rgb_array", **SIZE)
     e.reset(seed=0)
     e.step(np.zeros(3))
-    assert e.mujoco_renderer is None  # no OpenGL context until a frame is asked for
-    e.render()
-    assert e.mujoco_renderer is not None
+    assert e.mujoco_renderer.viewer is None  # no OpenGL context until a frame is asked for
+    first = e.render()
+    assert e.mujoco_renderer.viewer is not None
     e.close()
     assert e.mujoco_renderer is None
+    np.testing.assert_array_equal(e.render(), first)  # a new renderer after close
+    e.close()
+
+
+def test_two_envs_render_alternately():
+    a = Impedance2REnv(render_mode="rgb_array", **SIZE)
+    b = Impedance2REnv(render_mode="rgb_array", **SIZE)
+    a.reset(seed=0)
+    b.reset(seed=0)
+    for _ in range(300):
+        b.step(gains_to_action(PAPER_OPTIMUM))
+    first_a = a.render()
+    frame_b = b.render()  # b's OpenGL context is now the current one
+    np.testing.assert_array_equal(a.render(), first_a)
+    assert not np.array_equal(frame_b, first_a)
+    a.close()
+    b.close()
 
 
 def test_rgb_frame_is_not_blank_and_follows_the_arm(env):
@@ -91,6 +108,15 @@ def test_free_camera_and_bad_camera():
     bad = Impedance2REnv(render_mode="rgb_array", camera_name="nope", **SIZE)
     with pytest.raises(ValueError, match="nope"):
         bad.render()
+
+
+@pytest.mark.skipif(bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
+                    reason="a display exists: a window would open")
+def test_human_mode_without_display_raises_instead_of_aborting():
+    e = gym.make(ENV_ID, render_mode="human")
+    with pytest.raises(RuntimeError, match="display"):
+        e.reset(seed=0)  # MujocoEnv.reset renders a first frame in "human" mode
+    e.close()
 
 
 def test_render_without_mode_returns_none():
