@@ -192,7 +192,7 @@ def _discussion(r: dict) -> str:
         "which the paper does not give (the study moves MuJoCo's contact time constant 4x), "
         "and on the unknown geometry of Fig. 3.",
         f"- **Reduction**: {red * 100:.1f} % here against the paper's 57 %."
-        + (" We do not reach 57 %." if red < 0.57 else " We reach the paper's 57 %."),
+        + (" We do not reach 57 %." if red < 0.57 else " We exceed the paper's 57 %."),
     ]
     terms = r.get("objective_terms")
     if terms:
@@ -210,10 +210,14 @@ def _discussion(r: dict) -> str:
             "spring stops fighting the wall (with k ~ 0 the push F_d n alone sets Fn = F_d) and "
             "a strong damper follows the desired velocity, so the force error, which dominates "
             "f_obj, nearly vanishes while the path error, which Eq. 12 barely weighs, grows. The "
-            "paper's optimum (25.1, 2.42, 0.54) lies inside the box, which needs a cost that "
-            "grows as k falls: for instance positions in millimetres (a 10^6 larger position "
-            "weight), a wall model in which the penetration, not the commanded push, sets Fn, or "
-            "a penalty on leaving the path; none is stated in the paper. The benchmark keeps "
-            "Eq. 12 as printed and reports this."
+            "paper's optimum (25.1, 2.42, 0.54) lies inside the box. Weighting the path error "
+            "more (`Scenario.position_weight`, up to positions in millimetres) does not bring it "
+            "there: the optimum jumps to the opposite corner, k and b at their upper bounds, "
+            "because in our scenario a stiffer, more damped arm always tracks better "
+            "(docs/weight_study.md). An interior optimum needs a cost that rises with the gains, "
+            "which the paper does not state: actuator torque limits, force-sensor noise or lag "
+            "fed back, a stiffer wall whose impacts grow with k, or a coarser integration step "
+            "at which high gains go unstable. The benchmark keeps Eq. 12 as printed and reports "
+            "this."
         )
     return "\n".join(text)

@@ -405,7 +405,12 @@ def _render(settings: Settings, scenario: Scenario, gains: np.ndarray) -> Path |
     except ImportError as err:  # rendering stack missing: results stand without the video
         print(f"video skipped: {err}", flush=True)
         return None
-    size = {"width": 320, "height": 240, "fps": 15} if settings.quick else {}
+    # Offscreen rendering is CPU-bound (llvmpipe): a modest size keeps the video short to make.
+    size = (
+        {"width": 320, "height": 240, "fps": 15}
+        if settings.quick
+        else {"width": 480, "height": 360, "fps": 25}
+    )
     path = record_episode(
         ImpedanceGains.from_array(gains),
         settings.out / "best.mp4",
