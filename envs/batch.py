@@ -250,6 +250,8 @@ def _evaluate_compiled(
 
 
 def _worth_keeping(kept: list[CandidateRecord], value: float, records: int) -> bool:
+    """Whether a candidate of f_obj ``value`` belongs to the best ``records``; if it does and the
+    list is full, the current worst is dropped to make room."""
     if len(kept) < records:
         return True
     worst = max(range(len(kept)), key=lambda r: kept[r].f_obj)

@@ -19,11 +19,18 @@ def force_band(fn: np.ndarray, scenario: Scenario, settle: float = SETTLE) -> tu
     return float(fn[mask].min()), float(fn[mask].max())
 
 
+def window_mask(scenario: Scenario, t1: float | None) -> np.ndarray:
+    """Boolean mask of the objective window [t1, t2) on the control grid (empty if t1 is None)."""
+    t = scenario.times()
+    if t1 is None:
+        return np.zeros(t.shape, bool)
+    return t >= t1 - 0.5 * scenario.timestep
+
+
 def max_position_error(x: np.ndarray, scenario: Scenario, t1: float | None) -> float:
     """Largest |x_d - x| on the objective window [t1, t2) [m]; inf when the window is empty."""
-    if t1 is None:
+    mask = window_mask(scenario, t1)
+    if not mask.any():
         return math.inf
-    t = scenario.times()
     ref = scenario.reference()
-    mask = t >= t1 - 0.5 * scenario.timestep
     return float(np.max(np.linalg.norm(ref.x[mask] - x[mask], axis=1)))

@@ -11,7 +11,7 @@ import numpy as np
 from controllers.gains import ImpedanceGains
 from controllers.impedance import ImpedanceController
 from envs.health import divergence
-from envs.metrics import SETTLE, force_band, max_position_error
+from envs.metrics import SETTLE, force_band, max_position_error, window_mask
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import filter_force, integrand, objective
 from envs.scenario import Scenario
@@ -67,9 +67,7 @@ class Trajectory:
 
     def window(self) -> np.ndarray:
         """Boolean mask of the objective window [t1, t2)."""
-        if self.t1 is None:
-            return np.zeros(self.t.shape, bool)
-        return self.t >= self.t1 - 0.5 * self.scenario.timestep
+        return window_mask(self.scenario, self.t1)
 
     def force_band(self, settle: float = SETTLE) -> tuple[float, float]:
         """(min, max) of Fn on B -> C from ``settle`` s after the force ramp ends."""
