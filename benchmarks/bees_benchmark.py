@@ -246,6 +246,14 @@ def _summarise(rows: list[tuple[float, int | None]]) -> Cell:
     )
 
 
+def _run_all(fn: Any, work: list, jobs: int) -> list:
+    """``fn`` over ``work`` in order, on ``jobs`` processes when jobs > 1."""
+    if jobs <= 1:
+        return [fn(w) for w in work]
+    with ProcessPoolExecutor(jobs) as pool:
+        return list(pool.map(fn, work, chunksize=4))
+
+
 def compare(seeds: int, quick: bool, jobs: int, with_pypi: bool) -> dict[tuple[str, str], Cell]:
     names = list(optimizers(with_pypi))
     work = [
@@ -254,11 +262,7 @@ def compare(seeds: int, quick: bool, jobs: int, with_pypi: bool) -> dict[tuple[s
         for p in PROBLEMS
         for s in range(seeds)
     ]
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as pool:
-            results = list(pool.map(_one, work, chunksize=4))
-    else:
-        results = [_one(w) for w in work]
+    results = _run_all(_one, work, jobs)
     cells: dict[tuple[str, str], list[tuple[float, int | None]]] = {}
     for o, p, _, err, hit in results:
         cells.setdefault((o, p), []).append((err, hit))
@@ -336,11 +340,7 @@ def sweep(configs: list[dict[str, Any]], seeds: int, quick: bool, jobs: int) -> 
         for p in PROBLEMS
         for s in range(seeds)
     ]
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as pool:
-            results = list(pool.map(_sweep_one, work, chunksize=4))
-    else:
-        results = [_sweep_one(w) for w in work]
+    results = _run_all(_sweep_one, work, jobs)
     cells: dict[tuple[str, str], list[tuple[float, int | None]]] = {}
     for c, p, err, hit in results:
         cells.setdefault((c, p), []).append((err, hit))

@@ -37,7 +37,7 @@ import numpy as np
 
 from controllers.feedforward import check_feedforward, desired_torques, mass_times
 from controllers.gains import validate_gain_batch
-from envs.health import MAX_JOINT_SPEED
+from envs.health import CHECK_EVERY, healthy
 from envs.metrics import SETTLE, force_band, max_position_error
 from envs.model import (
     IMPEDANCE_ACTUATORS,
@@ -220,11 +220,7 @@ def _evaluate_compiled(
             x = sd[:, twin.pos][:, :2]
             found, fn = sd[:, twin.contact], sd[:, twin.contact + 1]
             st = state[j]
-            diverged = not (
-                np.all(np.isfinite(st))
-                and np.all(np.abs(st[:, 0] - expected_time) <= 1e-9 + 1e-9 * expected_time)
-                and np.max(np.abs(st[:, twin.qvel])) <= MAX_JOINT_SPEED
-            )
+            diverged = not np.all(healthy(st[:, 0], expected_time, st[:, twin.qvel], st))
             fn = filter_force(fn, dt, scenario.force_filter_hz)
             if diverged:
                 value, k1 = math.inf, None
@@ -321,10 +317,8 @@ def _evaluate_lockstep(
         ctrl[:, motors] = jx * force[:, 0:1] + jy * force[:, 1:2] + ff
         sim.step(stage=mujoco.mjtStage.mjSTAGE_VEL)
         found[:, k], fn[:, k] = sd[:, contact], sd[:, contact + 1]
-        if k % 50 == 49 or k == n - 1:
-            alive &= np.abs(clock - (k + 1) * dt) <= 1e-9 + 1e-9 * (k + 1) * dt
-            alive &= np.all(np.isfinite(qvel), axis=1) & np.all(np.isfinite(qpos), axis=1)
-            alive &= np.max(np.abs(np.nan_to_num(qvel, nan=np.inf)), axis=1) <= MAX_JOINT_SPEED
+        if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
+            alive &= healthy(clock, (k + 1) * dt, qvel, qpos)
     f = np.empty(nsim)
     kept: list[CandidateRecord] = []
     for j in range(nsim):

@@ -21,12 +21,11 @@ from controllers.errors import InvalidParameterError, UnknownNameError
 from controllers.feedforward import check_feedforward
 from controllers.gains import GAIN_BOUNDS, PAPER_OPTIMUM, ImpedanceGains
 from controllers.impedance import ImpedanceController
-from envs.health import MAX_JOINT_SPEED, divergence
+from envs.health import CHECK_EVERY, MAX_JOINT_SPEED, divergence
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import integrand
 from envs.registration import DEFAULT_FRAME_SKIP
 from envs.rendering import overlay_markers
-from envs.rollout import CHECK_EVERY
 from envs.scenario import PHASES, Scenario
 
 ACTION_MODES: tuple[str, ...] = ("gains", "offset", "torque")

@@ -10,14 +10,11 @@ import numpy as np
 
 from controllers.gains import ImpedanceGains
 from controllers.impedance import ImpedanceController
-from envs.health import divergence
+from envs.health import CHECK_EVERY, divergence
 from envs.metrics import SETTLE, force_band, max_position_error, window_mask
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import filter_force, integrand, objective
 from envs.scenario import Scenario
-
-#: How often (in steps) the rollout checks for divergence; MuJoCo's own warnings are sticky.
-CHECK_EVERY = 50
 
 
 @dataclass(frozen=True, eq=False)
