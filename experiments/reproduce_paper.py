@@ -38,9 +38,10 @@ from controllers import (
     PAPER_OPTIMUM,
     ImpedanceGains,
 )
-from envs import Scenario, evaluate, simulate
+from envs import Scenario, simulate
 from experiments import figures, report
 from experiments.io import Checkpoint, write_json
+from experiments.tuning import TABLE1, tune_gains
 
 PAPER = {
     "initial": {"k": 25.0, "b": 3.0, "i": 0.0, "f_obj": 11.09625654},
@@ -49,8 +50,6 @@ PAPER = {
     "evaluations": 18243,
     "force_band_N": [49.5, 50.8],
 }
-#: Table 1 of the paper.
-TABLE1 = {"n": 10, "m": 7, "e": 4, "nep": 5, "nsp": 3, "ngh": 0.1}
 PAPER_EVALS = 18243
 QUICK = {"evals": 330, "ablation_evals": 42}
 DEFAULT_ABLATION_EVALS = 106  # the initial population and 3 cycles
@@ -195,9 +194,6 @@ def optimise(
     else:
         ckpt.start(settings.header())
 
-    def fun(x: np.ndarray) -> np.ndarray:
-        return evaluate(x, scenario, feedforward=settings.feedforward, threads=settings.threads)
-
     last: dict = {"state": state}
     bar = tqdm(
         total=settings.evals,
@@ -228,14 +224,12 @@ def optimise(
         return False
 
     try:
-        res = bees.minimize(
-            fun,
-            GAIN_BOUNDS,
-            x0=PAPER_INITIAL.as_array(),
-            **TABLE1,
-            max_evals=settings.evals,
+        res = tune_gains(
+            scenario,
+            settings.evals,
+            feedforward=settings.feedforward,
             seed=settings.seed,
-            vectorized=True,
+            threads=settings.threads,
             callback=callback,
             state=state,
         )
@@ -268,16 +262,12 @@ def ablation(settings: Settings, scenario: Scenario) -> list[dict]:
             "evaluations": settings.ablation_evals,
         }
         if settings.ablation_evals:
-            res = bees.minimize(
-                lambda x, mode=mode: evaluate(
-                    x, scenario, feedforward=mode, threads=settings.threads
-                ),
-                GAIN_BOUNDS,
-                x0=PAPER_INITIAL.as_array(),
-                **TABLE1,
-                max_evals=settings.ablation_evals,
+            res = tune_gains(
+                scenario,
+                settings.ablation_evals,
+                feedforward=mode,
                 seed=settings.seed,
-                vectorized=True,
+                threads=settings.threads,
             )
             best = simulate(res.x, scenario, feedforward=mode)
             row.update(

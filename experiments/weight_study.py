@@ -18,11 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-import bees
-from controllers import GAIN_BOUNDS, PAPER_INITIAL, PAPER_OPTIMUM
-from envs import Scenario, evaluate, simulate
+from controllers import PAPER_INITIAL, PAPER_OPTIMUM
+from envs import Scenario, simulate
 from experiments.io import write_atomic
-from experiments.reproduce_paper import TABLE1
+from experiments.tuning import TABLE1, tune_gains
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -59,15 +58,7 @@ def main(argv: list[str] | None = None) -> None:
     ]
     for w in args.weights:
         scenario = Scenario(position_weight=w)
-        res = bees.minimize(
-            lambda x, s=scenario: evaluate(x, s, threads=args.threads),
-            GAIN_BOUNDS,
-            x0=PAPER_INITIAL.as_array(),
-            **TABLE1,
-            max_evals=args.evals,
-            seed=args.seed,
-            vectorized=True,
-        )
+        res = tune_gains(scenario, args.evals, seed=args.seed, threads=args.threads)
         best = simulate(res.x, scenario)
         f0 = simulate(PAPER_INITIAL, scenario).f_obj
         fp = simulate(PAPER_OPTIMUM, scenario).f_obj
