@@ -59,8 +59,9 @@ def main(argv: list[str] | None = None) -> int:
 
     benches = {
         "Impedance2R-v0 (frame_skip 10, default)": _Bench("Impedance2R-v0"),
-        "Impedance2R-v0 (frame_skip 2)": _Bench("Impedance2R-v0", frame_skip=2,
-                                                max_episode_steps=6000),
+        "Impedance2R-v0 (frame_skip 2)": _Bench(
+            "Impedance2R-v0", frame_skip=2, max_episode_steps=6000
+        ),
         "Reacher-v5 (frame_skip 2, default)": _Bench("Reacher-v5"),
     }
     for _ in range(args.repeats):  # interleaved, so that a busy machine slows all alike
@@ -70,15 +71,18 @@ def main(argv: list[str] | None = None) -> int:
         name: {"env_steps_per_s": b.best, "physics_steps_per_s": b.best * b.frame_skip}
         for name, b in benches.items()
     }
-    print(f"python {platform.python_version()}, gymnasium {gym.__version__}, "
-          f"{platform.processor() or platform.machine()}")
+    print(
+        f"python {platform.python_version()}, gymnasium {gym.__version__}, "
+        f"{platform.processor() or platform.machine()}"
+    )
     print(f"{'env':45s} {'env steps/s':>12s} {'physics steps/s':>16s}")
     for name, r in rows.items():
         print(f"{name:45s} {r['env_steps_per_s']:12,.0f} {r['physics_steps_per_s']:16,.0f}")
     ours = rows["Impedance2R-v0 (frame_skip 10, default)"]["physics_steps_per_s"]
     reacher = rows["Reacher-v5 (frame_skip 2, default)"]["physics_steps_per_s"]
-    print(f"ratio of simulated (physics) steps/s, Impedance2R-v0 / Reacher-v5: "
-          f"{ours / reacher:.2f}")
+    print(
+        f"ratio of simulated (physics) steps/s, Impedance2R-v0 / Reacher-v5: {ours / reacher:.2f}"
+    )
     same_skip = rows["Impedance2R-v0 (frame_skip 2)"]["physics_steps_per_s"]
     print(f"ratio at equal frame_skip 2: {same_skip / reacher:.2f}")
     return 0

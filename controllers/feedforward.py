@@ -20,7 +20,7 @@ import copy
 import mujoco
 import numpy as np
 
-from controllers.errors import UnknownNameError
+from controllers.exceptions import UnknownNameError
 from controllers.reference import Reference
 
 FEEDFORWARD_MODES: tuple[str, ...] = ("gravity", "bias", "computed_torque", "desired")

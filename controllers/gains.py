@@ -7,10 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.errors import InvalidParameterError
+from controllers.exceptions import InvalidParameterError
 
-#: The paper's search box (Table 1): k in [0, 30] N/m, b in [0, 5] N s/m, i in [0, 5] N/(m s).
-GAIN_BOUNDS: tuple[tuple[float, float], ...] = ((0.0, 30.0), (0.0, 5.0), (0.0, 5.0))
 GAIN_NAMES: tuple[str, str, str] = ("k", "b", "i")
 
 
@@ -47,11 +45,6 @@ class ImpedanceGains:
     def as_array(self) -> np.ndarray:
         """Returns (k, b, i) as a float array."""
         return np.array([self.k, self.b, self.i])
-
-
-#: The paper's initial gains and its reported optimum (Table 2).
-PAPER_INITIAL = ImpedanceGains(25.0, 3.0, 0.0)
-PAPER_OPTIMUM = ImpedanceGains(25.10477514, 2.416703157, 0.541278214)
 
 
 def validate_gain_batch(gains: np.ndarray | list) -> np.ndarray:

@@ -17,10 +17,11 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
 from assets import ARM_XML
-from controllers.errors import InvalidParameterError, UnknownNameError
+from controllers.exceptions import InvalidParameterError, UnknownNameError
 from controllers.feedforward import check_feedforward
-from controllers.gains import GAIN_BOUNDS, PAPER_OPTIMUM, ImpedanceGains
+from controllers.gains import ImpedanceGains
 from controllers.impedance import ImpedanceController
+from controllers.paper import GAIN_BOUNDS, PAPER_OPTIMUM
 from envs.health import CHECK_EVERY, MAX_JOINT_SPEED, divergence
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import integrand
@@ -41,8 +42,25 @@ DEFAULT_CAMERA_CONFIG: dict[str, Any] = {
 }
 #: Names of the observation entries, in order (see the class docstring).
 OBSERVATION_NAMES: tuple[str, ...] = (
-    "q1", "q2", "qdot1", "qdot2", "x", "y", "xdot", "ydot", "x_d", "y_d", "xdot_d", "ydot_d",
-    "fn", "f_d", "time", "phase", "in_contact", "integral_x", "integral_y",
+    "q1",
+    "q2",
+    "qdot1",
+    "qdot2",
+    "x",
+    "y",
+    "xdot",
+    "ydot",
+    "x_d",
+    "y_d",
+    "xdot_d",
+    "ydot_d",
+    "fn",
+    "f_d",
+    "time",
+    "phase",
+    "in_contact",
+    "integral_x",
+    "integral_y",
 )
 
 _LO = np.array([lo for lo, _ in GAIN_BOUNDS])
@@ -291,15 +309,29 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         max_geom: int = 10000,
     ) -> None:
         utils.EzPickle.__init__(
-            self, scenario, action_mode=action_mode, frame_skip=frame_skip,
-            feedforward=feedforward, fixed_gains=fixed_gains, max_offset=max_offset,
-            max_torque=max_torque, objective_window=objective_window,
-            reset_noise_scale=reset_noise_scale, force_limit=force_limit,
+            self,
+            scenario,
+            action_mode=action_mode,
+            frame_skip=frame_skip,
+            feedforward=feedforward,
+            fixed_gains=fixed_gains,
+            max_offset=max_offset,
+            max_torque=max_torque,
+            objective_window=objective_window,
+            reset_noise_scale=reset_noise_scale,
+            force_limit=force_limit,
             force_limit_penalty=force_limit_penalty,
             terminate_on_force_limit=terminate_on_force_limit,
-            divergence_penalty=divergence_penalty, xml_file=xml_file, render_mode=render_mode,
-            width=width, height=height, camera_name=camera_name, camera_id=camera_id,
-            default_camera_config=default_camera_config, overlays=overlays, max_geom=max_geom,
+            divergence_penalty=divergence_penalty,
+            xml_file=xml_file,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            camera_id=camera_id,
+            default_camera_config=default_camera_config,
+            overlays=overlays,
+            max_geom=max_geom,
         )
         if scenario is None:
             scenario = Scenario()
@@ -332,7 +364,8 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         self.action_mode = action_mode
         self.feedforward = check_feedforward(feedforward)
         self.fixed_gains = (
-            fixed_gains if isinstance(fixed_gains, ImpedanceGains)
+            fixed_gains
+            if isinstance(fixed_gains, ImpedanceGains)
             else ImpedanceGains.from_array(fixed_gains)
         )
         self.max_offset = float(max_offset)
@@ -359,13 +392,21 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
             -np.inf, np.inf, shape=(len(OBSERVATION_NAMES),), dtype=np.float64
         )
         model_path = (
-            str(ARM_XML) if xml_file is None
+            str(ARM_XML)
+            if xml_file is None
             else os.path.abspath(os.path.expanduser(os.fspath(xml_file)))
         )
         MujocoEnv.__init__(
-            self, model_path, int(frame_skip), observation_space=observation_space,
-            render_mode=render_mode, width=int(width), height=int(height), camera_id=camera_id,
-            camera_name=camera_name, default_camera_config=self.default_camera_config,
+            self,
+            model_path,
+            int(frame_skip),
+            observation_space=observation_space,
+            render_mode=render_mode,
+            width=int(width),
+            height=int(height),
+            camera_id=camera_id,
+            camera_name=camera_name,
+            default_camera_config=self.default_camera_config,
             max_geom=self.max_geom,
         )
         self.metadata = {"render_modes": list(RENDER_MODES), "render_fps": round(1.0 / self.dt)}
@@ -465,10 +506,14 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         mode = self.action_mode
         if mode == "gains":
             if a != self._last_action:
-                self.controller.set_gains(ImpedanceGains(*(
-                    lo + (v + 1.0) * 0.5 * (hi - lo)
-                    for v, (lo, hi) in zip(a, GAIN_BOUNDS, strict=True)
-                )))
+                self.controller.set_gains(
+                    ImpedanceGains(
+                        *(
+                            lo + (v + 1.0) * 0.5 * (hi - lo)
+                            for v, (lo, hi) in zip(a, GAIN_BOUNDS, strict=True)
+                        )
+                    )
+                )
             self._last_action = a
         elif mode == "offset":
             self._offset = (a[0] * self.max_offset, a[1] * self.max_offset)
@@ -541,8 +586,10 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
                 ref = self.reference
                 p = self._pos_col
                 pos, force = integrand(
-                    ref.x[k0 + lo:k0 + hi], buf[lo:hi, p:p + 2], fn[lo:hi],
-                    ref.force[k0 + lo:k0 + hi],
+                    ref.x[k0 + lo : k0 + hi],
+                    buf[lo:hi, p : p + 2],
+                    fn[lo:hi],
+                    ref.force[k0 + lo : k0 + hi],
                 )
                 dt = self._dt_phys
                 w = self.scenario.position_weight  # 1 = Eq. 12 as printed
@@ -576,8 +623,14 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
             return None
         if self.mujoco_renderer is None:  # closed: a new renderer, as MujocoEnv.__init__ makes
             self.mujoco_renderer = MujocoRenderer(
-                self.model, self.data, self.default_camera_config, self.width, self.height,
-                self.max_geom, self.camera_id, self.camera_name,
+                self.model,
+                self.data,
+                self.default_camera_config,
+                self.width,
+                self.height,
+                self.max_geom,
+                self.camera_id,
+                self.camera_name,
             )
         self._check_camera()
         if self.render_mode == "human" and self.mujoco_renderer.viewer is None:
@@ -694,15 +747,39 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         integral = (
             self._integral if self.action_mode == "torque" else self.controller.integral.tolist()
         )
-        return np.array([
-            q0, q1, w0, w1, x0, x1, j00 * w0 + j01 * w1, j10 * w0 + j11 * w1,
-            xd0, xd1, vd0, vd1, self._fn_last, self._f_d_list[kk], d.time,
-            float(self._phase(self._k)), float(self._found_last), integral[0], integral[1],
-        ])
+        return np.array(
+            [
+                q0,
+                q1,
+                w0,
+                w1,
+                x0,
+                x1,
+                j00 * w0 + j01 * w1,
+                j10 * w0 + j11 * w1,
+                xd0,
+                xd1,
+                vd0,
+                vd1,
+                self._fn_last,
+                self._f_d_list[kk],
+                d.time,
+                float(self._phase(self._k)),
+                float(self._found_last),
+                integral[0],
+                integral[1],
+            ]
+        )
 
     def _info(
-        self, r_pos: float, r_force: float, r_limit: float, r_div: float, touched: bool,
-        over: bool, reason: str,
+        self,
+        r_pos: float,
+        r_force: float,
+        r_limit: float,
+        r_div: float,
+        touched: bool,
+        over: bool,
+        reason: str,
     ) -> dict[str, Any]:
         k_last = max(self._k - 1, 0)
         kk = min(k_last, self._n - 1)

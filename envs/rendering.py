@@ -69,16 +69,18 @@ def overlay_markers(
     trail = list(overlay.get("trail") or ())
     if max_markers is not None:
         room = max(max_markers - len(fixed), 0)
-        trail = trail[-(room + 1):] if room else []
-        fixed = fixed[:max(max_markers, 0)]
+        trail = trail[-(room + 1) :] if room else []
+        fixed = fixed[: max(max_markers, 0)]
     return [*(_trail_segment(p, q) for p, q in itertools.pairwise(trail)), *fixed]
 
 
 @functools.lru_cache(maxsize=8)
 def _path_markers(scenario: Scenario) -> tuple[dict[str, Any], ...]:
     """The desired path A -> B -> C, thin, just in front of the trail."""
-    a, b, c = (np.append(p, OVERLAY_Z + 0.01)
-               for p in (scenario.point_a, scenario.point_b, scenario.point_c))
+    a, b, c = (
+        np.append(p, OVERLAY_Z + 0.01)
+        for p in (scenario.point_a, scenario.point_b, scenario.point_c)
+    )
     return (
         _connector(_CAPSULE, 0.004, a, b, PATH_RGBA),
         _connector(_CAPSULE, 0.004, b, c, PATH_RGBA),
@@ -92,8 +94,9 @@ def _trail_segment(p: tuple[float, float], q: tuple[float, float]) -> dict[str, 
     return _connector(_CAPSULE, 0.008, (p[0], p[1], z), (q[0], q[1], z), TRAIL_RGBA)
 
 
-def _connector(kind: int, width: float, p: Sequence[float], q: Sequence[float],
-               rgba: Sequence[float]) -> dict[str, Any]:
+def _connector(
+    kind: int, width: float, p: Sequence[float], q: Sequence[float], rgba: Sequence[float]
+) -> dict[str, Any]:
     """A capsule or arrow marker from p to q (its pose computed by ``mjv_connector``)."""
     mujoco.mjv_connector(_SCRATCH, kind, width, np.asarray(p, float), np.asarray(q, float))
     size = _SCRATCH.size.copy()

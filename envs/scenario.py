@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.errors import InvalidParameterError
+from controllers.exceptions import InvalidParameterError
 from controllers.reference import Reference
 
 INTEGRATORS: tuple[str, ...] = ("Euler", "implicitfast", "implicit")

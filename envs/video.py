@@ -18,8 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from controllers.errors import InvalidParameterError
-from controllers.gains import PAPER_OPTIMUM, ImpedanceGains
+from controllers.exceptions import InvalidParameterError
+from controllers.gains import ImpedanceGains
+from controllers.paper import PAPER_OPTIMUM
 from envs.scenario import Scenario
 
 #: Largest frame side accepted [px].
@@ -133,9 +134,16 @@ def record_episode(
         raise InvalidParameterError("path", str(path), "a file name ending in .mp4")
 
     env = Impedance2REnv(
-        scenario, action_mode=action_mode, frame_skip=1, feedforward=feedforward,
-        fixed_gains=gains, render_mode="rgb_array", width=width, height=height,
-        camera_name=camera_name, **(env_kwargs or {}),
+        scenario,
+        action_mode=action_mode,
+        frame_skip=1,
+        feedforward=feedforward,
+        fixed_gains=gains,
+        render_mode="rgb_array",
+        width=width,
+        height=height,
+        camera_name=camera_name,
+        **(env_kwargs or {}),
     )
     if action_mode == "gains":
         action = gains_to_action(gains)

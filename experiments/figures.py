@@ -10,9 +10,9 @@ matplotlib.use("Agg")  # no display anywhere
 import matplotlib.pyplot as plt
 import numpy as np
 
+from controllers.paper import FORCE_BAND
 from envs import Scenario, Trajectory
 
-PAPER_BAND = (49.5, 50.8)
 FIGURES = {
     "fig5": "fig5_convergence.png",
     "fig6": "fig6_arm.png",
@@ -108,8 +108,8 @@ def force(trs: dict[str, Trajectory], out: Path, target: float) -> Path:
     for a in (ax, zoom):
         a.plot(some.t, some.f_d, "k--", lw=1, label="F_d")
         a.axhspan(0.99 * target, 1.01 * target, color="green", alpha=0.15, label="+-1 %")
-        a.axhline(PAPER_BAND[0], c="grey", ls=":", lw=1)
-        a.axhline(PAPER_BAND[1], c="grey", ls=":", lw=1, label="paper's band 49.5-50.8 N")
+        a.axhline(FORCE_BAND[0], c="grey", ls=":", lw=1)
+        a.axhline(FORCE_BAND[1], c="grey", ls=":", lw=1, label="paper's band 49.5-50.8 N")
         a.set_ylabel("Fn [N]")
         a.grid(alpha=0.3)
     zoom.set_xlim(some.scenario.t_contact, some.t[-1])

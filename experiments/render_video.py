@@ -16,9 +16,10 @@ import math
 import sys
 
 import envs  # noqa: F401  (first: picks a headless OpenGL backend before mujoco loads)
-from controllers.errors import Impedance2RError
+from controllers.exceptions import Impedance2RError
 from controllers.feedforward import FEEDFORWARD_MODES
-from controllers.gains import GAIN_BOUNDS, GAIN_NAMES, PAPER_OPTIMUM
+from controllers.gains import GAIN_NAMES
+from controllers.paper import GAIN_BOUNDS, PAPER_OPTIMUM
 from envs.impedance2r_env import ACTION_MODES
 from envs.video import MAX_SIZE, record_episode
 

@@ -31,26 +31,21 @@ import numpy as np
 from tqdm import tqdm
 
 import bees
-from controllers import (
-    FEEDFORWARD_MODES,
-    GAIN_BOUNDS,
-    PAPER_INITIAL,
-    PAPER_OPTIMUM,
-    ImpedanceGains,
-)
+from controllers import FEEDFORWARD_MODES, ImpedanceGains, paper
+from controllers.paper import GAIN_BOUNDS, PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
 from envs import Scenario, simulate
 from experiments import figures, report
 from experiments.io import Checkpoint, write_json
-from experiments.tuning import TABLE1, tune_gains
+from experiments.tuning import tune_gains
 
+#: The paper's Table 2 and Fig. 7 as results.json records them (from ``controllers.paper``).
 PAPER = {
-    "initial": {"k": 25.0, "b": 3.0, "i": 0.0, "f_obj": 11.09625654},
-    "best": {"k": 25.10477514, "b": 2.416703157, "i": 0.541278214, "f_obj": 4.771782226},
-    "reduction": 0.57,
-    "evaluations": 18243,
-    "force_band_N": [49.5, 50.8],
+    "initial": {**vars(PAPER_INITIAL), "f_obj": paper.F_OBJ_INITIAL},
+    "best": {**vars(PAPER_OPTIMUM), "f_obj": paper.F_OBJ_OPTIMUM},
+    "reduction": 1.0 - paper.F_OBJ_OPTIMUM / paper.F_OBJ_INITIAL,
+    "evaluations": paper.EVALUATIONS,
+    "force_band_N": list(paper.FORCE_BAND),
 }
-PAPER_EVALS = 18243
 QUICK = {"evals": 330, "ablation_evals": 42}
 DEFAULT_ABLATION_EVALS = 106  # the initial population and 3 cycles
 
@@ -98,7 +93,7 @@ def parse_args(argv: list[str] | None) -> Settings:
         "--evals",
         type=int,
         default=None,
-        help=f"objective evaluations for the Bees Algorithm (default {PAPER_EVALS}, the paper's)",
+        help=f"Bees Algorithm evaluations (default {paper.EVALUATIONS}: the paper's)",
     )
     p.add_argument(
         "--ablation-evals",
@@ -131,7 +126,7 @@ def parse_args(argv: list[str] | None) -> Settings:
         help="checkpoint and stop after this many cycles (go on later with --resume)",
     )
     a = p.parse_args(argv)
-    evals = a.evals if a.evals is not None else (QUICK["evals"] if a.quick else PAPER_EVALS)
+    evals = a.evals if a.evals is not None else (QUICK["evals"] if a.quick else paper.EVALUATIONS)
     ablation = (
         a.ablation_evals
         if a.ablation_evals is not None

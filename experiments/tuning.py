@@ -8,11 +8,8 @@ from typing import Any
 import numpy as np
 
 import bees
-from controllers import GAIN_BOUNDS, PAPER_INITIAL
+from controllers.paper import GAIN_BOUNDS, PAPER_INITIAL, TABLE1
 from envs import Scenario, evaluate
-
-#: Table 1 of the paper.
-TABLE1 = {"n": 10, "m": 7, "e": 4, "nep": 5, "nsp": 3, "ngh": 0.1}
 
 
 def tune_gains(

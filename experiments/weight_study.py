@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers import PAPER_INITIAL, PAPER_OPTIMUM
+from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
 from envs import Scenario, simulate
 from experiments.io import write_atomic
-from experiments.tuning import TABLE1, tune_gains
+from experiments.tuning import tune_gains
 
 
 def main(argv: list[str] | None = None) -> None:

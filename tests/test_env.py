@@ -17,7 +17,7 @@ from gymnasium.utils.passive_env_checker import env_render_passive_checker
 
 import envs
 from controllers import PAPER_INITIAL, PAPER_OPTIMUM, ImpedanceGains
-from controllers.errors import InvalidParameterError, UnknownNameError
+from controllers.exceptions import InvalidParameterError, UnknownNameError
 from envs import Scenario, simulate
 from envs.impedance2r_env import (
     OBSERVATION_NAMES,
@@ -168,8 +168,12 @@ def test_reward_terms_sum_exactly_to_reward():
     a = gains_to_action(PAPER_INITIAL)
     for _ in range(700):
         _, reward, *_, info = env.step(a)
-        assert reward == (info["reward_position"] + info["reward_force"]
-                          + info["reward_force_limit"] + info["reward_divergence"])
+        assert reward == (
+            info["reward_position"]
+            + info["reward_force"]
+            + info["reward_force_limit"]
+            + info["reward_divergence"]
+        )
     assert info["in_window"] and reward < 0
     assert set(info) >= {"fn", "f_d", "gains", "phase", "time", "diverged", "reason"}
 
@@ -183,8 +187,13 @@ def test_reward_terms_sum_exactly_to_reward():
     ],
 )
 def test_return_matches_f_obj_for_other_settings(scenario, gains, frame_skip, feedforward):
-    env = gym.make(ENV_ID, scenario=scenario, frame_skip=frame_skip, feedforward=feedforward,
-                   max_episode_steps=episode_steps(scenario, frame_skip))
+    env = gym.make(
+        ENV_ID,
+        scenario=scenario,
+        frame_skip=frame_skip,
+        feedforward=feedforward,
+        max_episode_steps=episode_steps(scenario, frame_skip),
+    )
     total, infos = run_episode(env, gains_to_action(gains))
     assert len(infos) == math.ceil(12000 / frame_skip)
     f_obj = simulate(gains, scenario, feedforward=feedforward).f_obj
@@ -213,8 +222,9 @@ def test_gain_mapping_helpers():
     np.testing.assert_allclose(action_to_gains([1, 1, 1]).as_array(), [30, 5, 5])
     np.testing.assert_allclose(action_to_gains([0, 0, 0]).as_array(), [15, 2.5, 2.5])
     g = ImpedanceGains(12.0, 1.0, 4.0)
-    np.testing.assert_allclose(action_to_gains(gains_to_action(g)).as_array(), g.as_array(),
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        action_to_gains(gains_to_action(g)).as_array(), g.as_array(), rtol=1e-15
+    )
     assert gains_to_action(g).dtype == np.float64
     with pytest.raises(InvalidParameterError):
         gains_to_action((31.0, 1.0, 1.0))

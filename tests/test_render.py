@@ -110,8 +110,10 @@ def test_free_camera_and_bad_camera():
         bad.render()
 
 
-@pytest.mark.skipif(bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
-                    reason="a display exists: a window would open")
+@pytest.mark.skipif(
+    bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
+    reason="a display exists: a window would open",
+)
 def test_human_mode_without_display_raises_instead_of_aborting():
     e = gym.make(ENV_ID, render_mode="human")
     with pytest.raises(RuntimeError, match="display"):
@@ -135,12 +137,27 @@ def test_caption_writes_in_the_corner():
 
 def test_headless_default_is_egl_and_explicit_backend_wins():
     code = "import envs, os; print(os.environ['MUJOCO_GL'])"
-    base = {k: v for k, v in os.environ.items()
-            if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")}
-    out = subprocess.run([sys.executable, "-c", code], env=base, capture_output=True, text=True,
-                         timeout=60, check=True)
+    base = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")
+    }
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env=base,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
     assert out.stdout.strip() == "egl"
     # An explicit choice is kept ("disabled": osmesa would need libOSMesa, absent on CI images).
-    out = subprocess.run([sys.executable, "-c", code], env={**base, "MUJOCO_GL": "disabled"},
-                         capture_output=True, text=True, timeout=60, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env={**base, "MUJOCO_GL": "disabled"},
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
     assert out.stdout.strip() == "disabled"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from controllers import PAPER_OPTIMUM
-from controllers.errors import InvalidParameterError
+from controllers.exceptions import InvalidParameterError
 from envs.video import frame_steps, record_episode
 from experiments import render_video
 
@@ -27,8 +27,9 @@ def test_frame_schedule_is_real_time():
 
 
 def test_short_episode_decodes_to_expected_frames(tmp_path):
-    path = record_episode(PAPER_OPTIMUM, tmp_path / "sub" / "short.mp4", width=160, height=120,
-                          fps=20, duration=0.3)
+    path = record_episode(
+        PAPER_OPTIMUM, tmp_path / "sub" / "short.mp4", width=160, height=120, fps=20, duration=0.3
+    )
     assert path.is_file() and path.is_absolute()
     frames = decode(path)
     assert len(frames) == len(frame_steps(300, 0.001, 20)) == 6
@@ -52,10 +53,28 @@ def test_record_rejects_gains_the_action_box_cannot_hold(tmp_path):
 
 def test_cli_writes_and_prints_the_path(tmp_path, capsys):
     out = tmp_path / "cli.mp4"
-    code = render_video.main([
-        "--gains", "25", "3", "0", "--out", str(out), "--width", "96", "--height", "64",
-        "--fps", "10", "--duration", "0.2", "--action-mode", "offset", "--feedforward", "bias",
-    ])
+    code = render_video.main(
+        [
+            "--gains",
+            "25",
+            "3",
+            "0",
+            "--out",
+            str(out),
+            "--width",
+            "96",
+            "--height",
+            "64",
+            "--fps",
+            "10",
+            "--duration",
+            "0.2",
+            "--action-mode",
+            "offset",
+            "--feedforward",
+            "bias",
+        ]
+    )
     assert code == 0 and out.is_file()
     assert capsys.readouterr().out.strip() == str(out.resolve())
     assert len(decode(out)) == 2
