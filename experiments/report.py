@@ -1,35 +1,27 @@
-"""report.md of a reproduce_paper run: Table 2 side by side, force band, ablation, assumptions."""
+"""report.md of a reproduce_paper run, written from its results.json alone.
+
+Every sentence that states a result is computed from the run's numbers; what the run did not
+measure is cited from the study that did, with that study's command (``STUDIES``).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from controllers.paper import FORCE_BAND
 from experiments.figures import FIGURES
 from experiments.io import write_atomic
 
-ASSUMPTIONS = [
-    "**A/B/C geometry** (the paper's Fig. 3 is missing): B and C on the line where the tip "
-    "sphere (r = 2 cm) touches the wall, B 0.2 m below and C 0.6 m above the foot of the "
-    "perpendicular from joint 1 along the wall; A 0.4 m from B back along the wall normal. "
-    "The wall is the plane n.p = 1 m with n = (cos 25, sin 25), 65 deg to the ground, leaning "
-    "over the robot. Elbow-up inverse kinematics.",
-    "**Timing**: A -> B on 0-5 s, B -> C on 7-12 s, both quintic (rest to rest); t2 (arrival "
-    "at C) = 12 s.",
-    "**Force ramp**: F_d rises 0 -> 50 N on 5-7 s (quintic) while holding at B; Eq. 12's 50 N "
-    "target follows the ramp, so a correct push is not penalised during it.",
-    "**t1** is the first step with a tip-wall contact (detected by MuJoCo, not scheduled).",
-    "**Feedforward** (the paper's 'inverse dynamics' torque, state unspecified): g(q) at the "
-    "actual state by default (`gravity`); the ablation shows the other readings.",
-    "**Contact**: MuJoCo's soft contact with its default solref (0.02, 1) and solimp "
-    "(0.9, 0.95, 0.001), frictionless, Euler integrator, dt = 1 ms; the paper's analytic "
-    "contact model is not given. See docs/contact_study.md for the sensitivity.",
-    "**Fn** is the contact solver's normal force read from a contact sensor (no sensor filter).",
-    "**Bees Algorithm**: Table 1, patch size ngh as a fraction of each gain's range "
-    "(half-width = 0.1 x (upper - lower)), search box k in [0, 30], b, i in [0, 5], the first "
-    "population contains the paper's initial gains; neighbourhood shrinking and site "
-    "abandonment as in Pham & Castellani 2009 (see bees/).",
-    "**g** = 9.81 m/s^2; links are uniform rods (I = mL^2/12), massless tip sphere.",
-]
+#: A gain within this fraction of its range from a bound counts as "on the bound".
+EDGE = 0.05
+#: A path error up to this [m] counts as tracking the path (the tasks' done-when threshold).
+TRACKS = 0.005
+#: The studies the report cites for what a single run cannot measure: (file, command).
+STUDIES = {
+    "contact": ("docs/contact_study.md", "python -m experiments.contact_study"),
+    "weight": ("docs/weight_study.md", "python -m experiments.weight_study --evals 1002"),
+}
+PHASE_LABELS = {"approach": "impact, t1 to t_contact", "push": "force ramp at B", "slide": "B -> C"}
 
 
 def _f(x: float | None, fmt: str = ".4f") -> str:
@@ -48,9 +40,27 @@ def _band(b: list[float] | None) -> str:
     return "n/a" if b is None else f"{b[0]:.2f} - {b[1]:.2f} N"
 
 
+def _cite(key: str) -> str:
+    path, command = STUDIES[key]
+    return f"`{path}` (`{command}`)"
+
+
 def write(path: Path, r: dict) -> None:
     """Writes the Markdown report of results dict ``r`` (the content of results.json)."""
-    p, ours0, ours1 = r["paper"], r["initial"], r["best"]
+    sections = [
+        _header(r),
+        _table2(r),
+        _force_and_path(r),
+        _optimum_location(r),
+        _differences(r),
+        _ablation(r),
+        _settings(r),
+        _figures(r),
+    ]
+    write_atomic(path, "\n".join(line for sec in sections for line in [*sec, ""]))
+
+
+def _header(r: dict) -> list[str]:
     lines = ["# Impedance2R: reproduction of the paper's optimal impedance control study", ""]
     if r["partial"]:
         lines += [
@@ -58,97 +68,223 @@ def write(path: Path, r: dict) -> None:
             f"{r['evaluations']} of {r['budget']} evaluations; resume with `--resume`.",
             "",
         ]
-    lines += [
-        f"Feedforward `{r['feedforward']}`, seed {r['seed']}, {r['evaluations']} evaluations "
-        f"in {r['cycles']} cycles, {r['wall_time_s']:.0f} s wall time. MuJoCo "
-        f"{r['versions']['mujoco']}, numpy {r['versions']['numpy']}, Python "
-        f"{r['versions']['python']}.",
-        "",
+    v = r["versions"]
+    lines.append(
+        f"Task `{r.get('task', 'paper')}`, feedforward `{r['feedforward']}`, seed {r['seed']}, "
+        f"{r['evaluations']} evaluations in {r['cycles']} cycles, {r['wall_time_s']:.0f} s wall "
+        f"time. MuJoCo {v['mujoco']}, numpy {v['numpy']}, Python {v['python']}."
+    )
+    return lines
+
+
+def _table2(r: dict) -> list[str]:
+    p, ours0, ours1 = r["paper"], r["initial"], r["best"]
+    lines = [
         "## Table 2, side by side",
         "",
         "| | ours: initial | ours: Bees result | ours: change | paper: initial | "
         "paper: Bees result | paper: change |",
         "|---|---|---|---|---|---|---|",
     ]
-    for key, fmt in (("k", ".4f"), ("b", ".4f"), ("i", ".4f"), ("f_obj", ".4f")):
+    for key in ("k", "b", "i", "f_obj"):
         pct = key != "i"
         lines.append(
-            f"| {key} | {_f(ours0[key], fmt)} | {_f(ours1[key], fmt)} | "
-            f"{_change(ours0[key], ours1[key], pct)} | {_f(p['initial'][key], fmt)} | "
-            f"{_f(p['best'][key], fmt)} | {_change(p['initial'][key], p['best'][key], pct)} |"
+            f"| {key} | {_f(ours0[key])} | {_f(ours1[key])} | "
+            f"{_change(ours0[key], ours1[key], pct)} | {_f(p['initial'][key])} | "
+            f"{_f(p['best'][key])} | {_change(p['initial'][key], p['best'][key], pct)} |"
         )
-    po = r["paper_optimum_in_our_scenario"]
-    red = r["reduction"]
-    lines += [
+    po, red = r["paper_optimum_in_our_scenario"], r["reduction"]
+    ratio = None if po["f_obj"] is None else po["f_obj"] / ours0["f_obj"]
+    verdict = (
+        "n/a"
+        if ratio is None
+        else ("better than" if ratio < 1 else "no better than") + " the initial gains"
+    )
+    check = r["reference_check"]
+    return [
+        *lines,
         "",
-        f"Reduction of f_obj: **{_f(None if red is None else red * 100, '.1f')} %** "
-        f"(paper: 57 %). The paper's optimum (25.10, 2.417, 0.541) gives f_obj = "
-        f"{_f(po['f_obj'])} in our scenario (force band {_band(po['force_band_N'])}).",
+        f"Here f_obj fell {_f(None if red is None else red * 100, '.1f')} % from "
+        f"{_f(ours0['f_obj'])}; the paper reports {p['reduction'] * 100:.0f} % from "
+        f"{p['initial']['f_obj']:.3f}. The two percentages start from different f_obj in "
+        "different contact models, so they are not one measurement compared twice.",
         "",
-        f"Check: the best gains rolled out again through the reference controller give f_obj "
-        f"{_f(r['reference_check']['reference_f_obj'], '.9f')} against "
-        f"{_f(r['reference_check']['batched_f_obj'], '.9f')} from the batched rollouts "
-        f"(relative difference {r['reference_check']['relative_difference']:.1e}).",
+        f"The paper's optimum ({p['best']['k']:.2f}, {p['best']['b']:.3f}, "
+        f"{p['best']['i']:.3f}) gives f_obj = {_f(po['f_obj'])} in our scenario, "
+        f"{_f(ratio, '.3f')} times the initial gains' ({verdict}; the paper's ratio is "
+        f"{p['best']['f_obj'] / p['initial']['f_obj']:.3f}), force band "
+        f"{_band(po['force_band_N'])}.",
         "",
-        "## Force band (Fig. 7)",
+        f"Check: the best gains rolled out again through the Python controller give f_obj "
+        f"{_f(check['reference_f_obj'], '.9f')} against {_f(check['batched_f_obj'], '.9f')} "
+        f"from the batched rollouts (relative difference {check['relative_difference']:.1e}).",
+    ]
+
+
+def _force_and_path(r: dict) -> list[str]:
+    lo, hi = r["force_band_N"]
+    plo, phi = FORCE_BAND
+    inside = lo >= plo and hi <= phi
+    verdict = (
+        "**inside the paper's band**"
+        if inside
+        else f"**outside the paper's band** by {max(plo - lo, 0):.2f} N below and "
+        f"{max(hi - phi, 0):.2f} N above"
+    )
+    err, miss = r["max_position_error_m"], r.get("best_distance_to_c_m")
+    tracking = (
+        f"within {err * 1e3:.1f} mm of the path on the whole contact window"
+        if err <= TRACKS
+        else f"up to {err * 1e3:.1f} mm off the path on the contact window"
+    )
+    lines = [
+        "## Force band (Fig. 7) and path (Fig. 8)",
         "",
         f"On B -> C from {r['force_band_settle_s']} s after the ramp ends, Fn stays within "
-        f"**{_band(r['force_band_N'])}** with the optimised gains "
-        f"({_band(r['initial_force_band_N'])} with the initial gains); the paper reports "
-        f"49.5 - 50.8 N. " + _band_verdict(r["force_band_N"]),
+        f"{_band(r['force_band_N'])} with the optimised gains ({_band(r['initial_force_band_N'])}"
+        f" with the initial gains): {verdict} ({plo} - {phi} N).",
         "",
-        f"First contact at t1 = {_f(r['contact_time_s'], '.3f')} s; largest position error on "
-        f"the contact window {r['max_position_error_m'] * 1e3:.1f} mm.",
-        "",
-        _discussion(r),
-        "",
+        f"First contact at t1 = {_f(r['contact_time_s'], '.3f')} s. The optimised tip stays "
+        f"{tracking}"
+        + ("." if miss is None else f" and ends {miss * 1e3:.1f} mm from C at t2.")
+        + f" With the initial gains the largest error is "
+        f"{r['initial_max_position_error_m'] * 1e3:.1f} mm.",
     ]
-    if r["ablation"]:
-        lines += [
-            "## Ablation: the feedforward torque",
-            "",
-            f"Initial gains (25, 3, 0), and a short Bees run of {r['ablation'][0]['evaluations']}"
-            " evaluations per mode (not the full budget).",
-            "",
-            "| feedforward | f_obj initial | f_obj optimised | optimised gains (k, b, i) | "
-            "Fn band optimised | max position error optimised |",
-            "|---|---|---|---|---|---|",
-        ]
-        for row in r["ablation"]:
-            best = row.get("best")
-            gains = "-" if best is None else f"({best['k']:.2f}, {best['b']:.3f}, {best['i']:.3f})"
-            err = row.get("best_max_position_error_m", row["initial_max_position_error_m"])
-            lines.append(
-                f"| `{row['feedforward']}` | {_f(row['initial_f_obj'], '.5g')} | "
-                f"{_f(best['f_obj'], '.5g') if best else '-'} | {gains} | "
-                f"{_band(row.get('best_force_band_N', row['initial_force_band_N']))} | "
-                f"{_f(None if err is None else err * 1e3, '.2f')} mm |"
-            )
+    terms = r.get("objective_terms")
+    if terms:
+        i, b = terms["initial"], terms["best"]
         lines += [
             "",
-            "`computed_torque` cancels the arm's dynamics exactly (our model is exact), so the "
-            "gains hardly matter and f_obj is ~1e-4 whatever they are; `desired` plays "
-            "inverse-dynamics torques of the desired path open loop and the folded arm falls "
-            "away from it (k <= 30 N/m cannot hold it). Only with `gravity` or `bias` does "
-            "tuning k, b, i matter, as in the paper.",
-            "",
+            f"Eq. 12's two terms: position {i['position_m2s']:.4g} m^2 s and force "
+            f"{i['force_N2s']:.4g} N^2 s at the initial gains; {b['position_m2s']:.4g} and "
+            f"{b['force_N2s']:.4g} at the optimum (position weight "
+            f"{r['scenario'].get('position_weight', 1.0):g} N^2/m^2).",
         ]
-    s = r["settings"]
+    return lines
+
+
+def on_bounds(gains: dict, bounds: list[list[float]], edge: float = EDGE) -> list[str]:
+    """Descriptions of the gains that lie within ``edge`` of their range from a bound."""
+    out = []
+    for name, (lo, hi) in zip("kbi", bounds, strict=True):
+        value = gains[name]
+        if min(value - lo, hi - value) < edge * (hi - lo):
+            side = "lower" if value - lo < hi - value else "upper"
+            out.append(f"{name} = {value:.3g} at its {side} bound ({lo:g} - {hi:g})")
+    return out
+
+
+def _optimum_location(r: dict) -> list[str]:
+    edges = on_bounds(r["best"], r["settings"]["bounds"])
+    lines = ["## Where the optimum lies", ""]
+    if edges:
+        lines.append(
+            f"The optimum sits on the search box: {'; '.join(edges)} (within "
+            f"{EDGE * 100:.0f} % of the range)."
+        )
+    else:
+        lines.append(
+            f"The optimum is interior: every gain lies more than {EDGE * 100:.0f} % of its "
+            "range from both bounds."
+        )
     lines += [
-        "## Settings of this run",
         "",
-        f"- Bees Algorithm: {s['bees']}, bounds {s['bounds']}, budget {s['evals']} evaluations.",
+        f"Where the optimum of the paper's box moves when Eq. 12 weights the path more is "
+        f"measured in {_cite('weight')}.",
+    ]
+    wide = r.get("wide")
+    if wide:
+        w = wide["best"]
+        wide_edges = on_bounds(w, wide["bounds"])
+        lines += [
+            "",
+            f"For comparison, the `wide` task (box {wide['bounds']}, position weight "
+            f"{wide['position_weight']:g} N^2/m^2, {wide['evaluations']} evaluations) finds "
+            f"({w['k']:.4g}, {w['b']:.4g}, {w['i']:.4g}): "
+            + ("interior" if not wide_edges else "; ".join(wide_edges))
+            + f", largest path error {wide['max_position_error_m'] * 1e3:.2f} mm, Fn "
+            f"{_band(wide['force_band_N'])} on B -> C. The paper claims that the endpoint "
+            "follows both the desired force and the desired position precisely.",
+        ]
+    return lines
+
+
+def _differences(r: dict) -> list[str]:
+    lines = [
+        "## Where we differ from the paper",
+        "",
+        f"- **Scale of f_obj**: ours starts at {r['initial']['f_obj']:.3f}, the paper's at "
+        f"{r['paper']['initial']['f_obj']:.3f}.",
+    ]
+    split = r.get("error_by_phase")
+    if split:
+        for name in ("initial", "best"):
+            parts = split[name]
+            total = sum(parts.values()) or 1.0
+            shares = ", ".join(
+                f"{PHASE_LABELS[ph]} {v / total * 100:.1f} %" for ph, v in parts.items()
+            )
+            lines.append(f"- **Where Eq. 12 accrues** ({name} gains): {shares}.")
+    lines.append(
+        f"- **Contact and timestep**: how f_obj moves with MuJoCo's contact parameters and the "
+        f"timestep is measured in {_cite('contact')}."
+    )
+    return lines
+
+
+def _ablation(r: dict) -> list[str]:
+    if not r["ablation"]:
+        return []
+    lines = [
+        "## Ablation: the feedforward torque",
+        "",
+        f"Initial gains (25, 3, 0), and a short Bees run of {r['ablation'][0]['evaluations']}"
+        " evaluations per mode (not the full budget).",
+        "",
+        "| feedforward | f_obj initial | f_obj optimised | change | optimised gains (k, b, i) | "
+        "Fn band optimised | max position error optimised |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for row in r["ablation"]:
+        best = row.get("best")
+        gains = "-" if best is None else f"({best['k']:.2f}, {best['b']:.3f}, {best['i']:.3f})"
+        err = row.get("best_max_position_error_m", row["initial_max_position_error_m"])
+        lines.append(
+            f"| `{row['feedforward']}` | {_f(row['initial_f_obj'], '.5g')} | "
+            f"{_f(best['f_obj'], '.5g') if best else '-'} | "
+            f"{_change(row['initial_f_obj'], best['f_obj']) if best else '-'} | {gains} | "
+            f"{_band(row.get('best_force_band_N', row['initial_force_band_N']))} | "
+            f"{_f(None if err is None else err * 1e3, '.2f')} mm |"
+        )
+    return lines
+
+
+def _settings(r: dict) -> list[str]:
+    s, sc = r["settings"], r["scenario"]
+    a, b, c, n = (sc[k] for k in ("point_a", "point_b", "point_c", "normal"))
+    return [
+        "## Settings of this run (where the paper is silent, our reading)",
+        "",
+        f"- Bees Algorithm: {s['bees']}, bounds {s['bounds']}, budget {s['evals']} evaluations;"
+        f" the first population contains the initial gains.",
         f"- Ablation budget: {s['ablation_evals']} evaluations per mode; threads: "
         f"{s['threads'] or 'all cores'}; quick: {s['quick']}.",
-        "- Scenario: " + ", ".join(f"{k} = {v}" for k, v in r["scenario"].items()),
-        "",
-        "## Assumptions (where the paper is silent)",
-        "",
-        *[f"- {a}" for a in ASSUMPTIONS],
-        "",
-        "## Figures",
-        "",
+        f"- Geometry (the paper's Fig. 3 is missing): wall {sc['wall_angle_deg']} deg to the "
+        f"ground, its face {sc['wall_distance']} m from joint 1 along n = "
+        f"({n[0]:.4f}, {n[1]:.4f}); A = ({a[0]:.4f}, {a[1]:.4f}), B = ({b[0]:.4f}, {b[1]:.4f}),"
+        f" C = ({c[0]:.4f}, {c[1]:.4f}) m; elbow {sc['elbow']}.",
+        f"- Timing: A -> B on 0 - {sc['t_contact']} s, force ramp 0 -> {sc['force']} N on "
+        f"{sc['t_push']} s at B, B -> C in {sc['t_slide']} s (quintic); t1 = the first step "
+        "in contact (detected), t2 = arrival at C.",
+        f"- Contact: MuJoCo soft contact, solref {sc['solref']}, solimp {sc['solimp']}, "
+        f"friction {sc['friction']}; {sc['integrator']} at dt = {sc['timestep'] * 1e3:g} ms; "
+        f"force sensor {'raw' if sc['force_filter_hz'] is None else sc['force_filter_hz']}.",
+        "- Scenario, every field: " + ", ".join(f"{k} = {v}" for k, v in sc.items()),
     ]
+
+
+def _figures(r: dict) -> list[str]:
+    lines = ["## Figures", ""]
     for key, title in (
         ("fig5", "Fig. 5: convergence"),
         ("fig6", "Fig. 6: movement"),
@@ -158,66 +294,5 @@ def write(path: Path, r: dict) -> None:
     ):
         lines += [f"### {title}", "", f"![{title}]({FIGURES[key]})", ""]
     if r.get("video"):
-        lines += [f"Video of the optimised run: [{r['video']}]({r['video']})", ""]
-    write_atomic(path, "\n".join(lines))
-
-
-def _band_verdict(band: list[float]) -> str:
-    lo, hi = band
-    if lo >= 49.5 and hi <= 50.8:
-        return "**Inside the paper's band.**"
-    return (
-        f"**Outside the paper's band** by {max(49.5 - lo, 0):.2f} N below / "
-        f"{max(hi - 50.8, 0):.2f} N above."
-    )
-
-
-def _discussion(r: dict) -> str:
-    best, red = r["best"], r["reduction"] or 0.0
-    bounds = dict(zip("kbi", r["settings"]["bounds"], strict=True))
-    edges = []
-    for name, (lo, hi) in bounds.items():
-        if min(best[name] - lo, hi - best[name]) < 0.05 * (hi - lo):
-            side = "lower" if best[name] - lo < hi - best[name] else "upper"
-            edges.append(f"{name} = {best[name]:.3g} at its {side} bound")
-    text = [
-        "## Where we differ from the paper, and why",
-        "",
-        f"- **Scale of f_obj**: ours starts at {r['initial']['f_obj']:.3f}, the paper's at "
-        "11.096. Eq. 12 integrates squared newtons, so f_obj is almost all force error: at the "
-        "initial gains most of it accrues on the slide B -> C, where the arm's inertia "
-        "(not compensated by the gravity feedforward) couples the sliding motion into the "
-        "normal force, the rest at the impact when the overshooting tip first hits the wall "
-        "before 5 s (split in docs/contact_study.md). Both depend on the contact stiffness, "
-        "which the paper does not give (the study moves MuJoCo's contact time constant 4x), "
-        "and on the unknown geometry of Fig. 3.",
-        f"- **Reduction**: {red * 100:.1f} % here against the paper's 57 %."
-        + (" We do not reach 57 %." if red < 0.57 else " We exceed the paper's 57 %."),
-    ]
-    terms = r.get("objective_terms")
-    if terms:
-        b, i = terms["best"], terms["initial"]
-        text.append(
-            f"- **What the optimiser trades**: Eq. 12 adds m^2 s to N^2 s, so 1 cm of path error "
-            "weighs as much as 0.01 N of force error. At the initial gains the position term is "
-            f"{i['position_m2s']:.4f} and the force term {i['force_N2s']:.4f}; at the optimum "
-            f"{b['position_m2s']:.4f} and {b['force_N2s']:.4f}, with a largest path error of "
-            f"{r['max_position_error_m'] * 1e3:.0f} mm on the contact window."
-        )
-    if edges:
-        text.append(
-            f"- **The optimum sits at the edge of the search box** ({'; '.join(edges)}). A soft "
-            "spring stops fighting the wall (with k ~ 0 the push F_d n alone sets Fn = F_d) and "
-            "a strong damper follows the desired velocity, so the force error, which dominates "
-            "f_obj, nearly vanishes while the path error, which Eq. 12 barely weighs, grows. The "
-            "paper's optimum (25.1, 2.42, 0.54) lies inside the box. Weighting the path error "
-            "more (`Scenario.position_weight`, up to positions in millimetres) does not bring it "
-            "there: the optimum jumps to the opposite corner, k and b at their upper bounds, "
-            "because in our scenario a stiffer, more damped arm always tracks better "
-            "(docs/weight_study.md). An interior optimum needs a cost that rises with the gains, "
-            "which the paper does not state: actuator torque limits, force-sensor noise or lag "
-            "fed back, a stiffer wall whose impacts grow with k, or a coarser integration step "
-            "at which high gains go unstable. The benchmark keeps Eq. 12 as printed and reports "
-            "this."
-        )
-    return "\n".join(text)
+        lines += [f"Video of the optimised run: [{r['video']}]({r['video']})"]
+    return lines

@@ -33,7 +33,8 @@ from tqdm import tqdm
 import bees
 from controllers import FEEDFORWARD_MODES, ImpedanceGains, paper
 from controllers.paper import GAIN_BOUNDS, PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
-from envs import Scenario, simulate
+from envs import Scenario, Trajectory, integrand, simulate
+from envs.scenario import PHASES
 from experiments import figures, report
 from experiments.io import Checkpoint, write_json
 from experiments.tuning import tune_gains
@@ -280,6 +281,15 @@ def ablation(settings: Settings, scenario: Scenario) -> list[dict]:
     return rows
 
 
+def _error_by_phase(tr: Trajectory) -> dict[str, float]:
+    """Eq. 12 integrated over each phase of the objective window (approach part: the impact)."""
+    s = tr.scenario
+    pos, force = integrand(tr.x_d, tr.x, tr.fn, tr.f_d)
+    value = s.timestep * (s.position_weight * pos + force)
+    phase, window = s.phase(tr.t), tr.window()
+    return {name: float(value[window & (phase == j)].sum()) for j, name in enumerate(PHASES)}
+
+
 def _band(tr) -> list[float] | None:
     return None if tr.diverged else list(tr.force_band())
 
@@ -336,6 +346,8 @@ def main(argv: list[str] | None = None) -> int:
         "force_band_N": list(best.force_band()),
         "force_band_settle_s": 0.5,
         "max_position_error_m": best.max_position_error(),
+        "best_distance_to_c_m": float(np.linalg.norm(best.x[-1] - scenario.point_c)),
+        "error_by_phase": {"initial": _error_by_phase(initial), "best": _error_by_phase(best)},
         "contact_time_s": best.t1,
         "reference_check": {
             "batched_f_obj": best_f,

@@ -1,5 +1,6 @@
-"""Shared fixtures: the default scenario and its models are built once per test session."""
+"""Shared fixtures: the default scenario, its model and one quick main run, built once."""
 
+import json
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -17,3 +18,13 @@ def scenario() -> Scenario:
 @pytest.fixture(scope="session")
 def model(scenario):
     return make_model(scenario)
+
+
+@pytest.fixture(scope="session")
+def quick(tmp_path_factory):
+    """``reproduce_paper --quick --no-video``: its folder and its results.json."""
+    from experiments import reproduce_paper
+
+    out = tmp_path_factory.mktemp("quick")
+    assert reproduce_paper.main(["--quick", "--no-video", "--out", str(out)]) == 0
+    return out, json.loads((out / "results.json").read_text())

@@ -1,0 +1,85 @@
+"""report.md states what results.json measured: its numbers, and each branch from the data."""
+
+import copy
+
+import pytest
+
+from experiments import report
+
+
+def _write(tmp_path, r: dict) -> str:
+    path = tmp_path / "report.md"
+    report.write(path, r)
+    return path.read_text()
+
+
+def test_the_numbers_are_the_run_s(quick, tmp_path):
+    _, r = quick
+    text = _write(tmp_path, r)
+    best, initial = r["best"], r["initial"]
+    assert f"| f_obj | {initial['f_obj']:.4f} | {best['f_obj']:.4f} |" in text
+    assert f"fell {r['reduction'] * 100:.1f} % from {initial['f_obj']:.4f}" in text
+    lo, hi = r["force_band_N"]
+    assert f"Fn stays within {lo:.2f} - {hi:.2f} N with the optimised gains" in text
+    assert f"{r['max_position_error_m'] * 1e3:.1f} mm" in text
+    po = r["paper_optimum_in_our_scenario"]["f_obj"]
+    assert f"{po / initial['f_obj']:.3f} times the initial gains'" in text
+    for row in r["ablation"]:
+        assert f"| `{row['feedforward']}` | {row['initial_f_obj']:.5g} |" in text
+
+
+def test_a_changed_run_changes_the_report(quick, tmp_path):
+    _, r = quick
+    other = copy.deepcopy(r)
+    other["best"]["f_obj"] = r["best"]["f_obj"] / 2
+    other["reduction"] = 1 - other["best"]["f_obj"] / r["initial"]["f_obj"]
+    assert _write(tmp_path, other) != _write(tmp_path, r)
+    assert f"{other['best']['f_obj']:.4f}" in _write(tmp_path, other)
+
+
+@pytest.mark.parametrize(
+    ("gains", "expected", "absent"),
+    [
+        ({"k": 15.0, "b": 2.5, "i": 2.0}, "The optimum is interior", "sits on the search box"),
+        ({"k": 0.3, "b": 2.5, "i": 2.0}, "k = 0.3 at its lower bound", "optimum is interior"),
+        ({"k": 15.0, "b": 4.9, "i": 0.01}, "b = 4.9 at its upper bound", "optimum is interior"),
+    ],
+)
+def test_where_the_optimum_lies_follows_the_gains(quick, tmp_path, gains, expected, absent):
+    _, r = quick
+    other = copy.deepcopy(r)
+    other["best"].update(gains)
+    text = _write(tmp_path, other)
+    assert expected in text and absent not in text
+    if gains["i"] == 0.01:
+        assert "i = 0.01 at its lower bound" in text
+
+
+@pytest.mark.parametrize(
+    ("band", "verdict"),
+    [([49.6, 50.5], "**inside the paper's band**"), ([49.0, 50.5], "by 0.50 N below")],
+)
+def test_band_verdict_follows_the_band(quick, tmp_path, band, verdict):
+    _, r = quick
+    other = copy.deepcopy(r)
+    other["force_band_N"] = band
+    assert verdict in _write(tmp_path, other)
+
+
+@pytest.mark.parametrize(
+    ("error", "phrase"), [(0.003, "within 3.0 mm of the path"), (0.2, "up to 200.0 mm off")]
+)
+def test_tracking_sentence_follows_the_error(quick, tmp_path, error, phrase):
+    _, r = quick
+    other = copy.deepcopy(r)
+    other["max_position_error_m"] = error
+    assert phrase in _write(tmp_path, other)
+
+
+def test_no_canned_conclusion_left(quick, tmp_path):
+    text = _write(tmp_path, quick[1])
+    for canned in ("whatever they are", "opposite corner", "needs a cost that rises"):
+        assert canned not in text
+    other = copy.deepcopy(quick[1])
+    other["paper"]["initial"]["f_obj"] = 12.5  # the paper's numbers come from results.json too
+    assert "from 12.500" in _write(tmp_path, other) and "from 12.500" not in text
