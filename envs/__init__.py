@@ -8,15 +8,19 @@ from envs.objective import integrand, objective
 from envs.registration import ENV_ID, register_envs
 from envs.rollout import Trajectory, simulate
 from envs.scenario import Scenario
+from envs.tasks import TASKS, Task, get_task
 
 register_envs()  # Gymnasium 1.x: `import envs` registers Impedance2R-v0
 
 __all__ = [
     "ENV_ID",
+    "TASKS",
     "CandidateRecord",
     "Scenario",
+    "Task",
     "Trajectory",
     "evaluate",
+    "get_task",
     "integrand",
     "make_model",
     "make_spec",

@@ -10,26 +10,23 @@ Geometry (all in the arm's x-y plane, joint 1 at the origin, y up):
   perpendicular from joint 1, measured along the wall's upward tangent t = (-sin 25, cos 25);
 - A lies ``approach`` metres from B back along -n.
 
-Timing: A -> B on [0, t_contact] (quintic: zero velocity and acceleration at both ends), touching
-at t_contact; the push force ramps smoothly (quintic) 0 -> ``force`` on [t_contact, t_contact +
-t_push] holding at B; B -> C (quintic) on the next ``t_slide`` seconds holding the force. The
-objective window ends on arrival at C, t_end = t_contact + t_push + t_slide.
-
-Joint path: analytic inverse kinematics, elbow up (the elbow above the line from joint 1 to the
-tip, so no link goes below the ground), or elbow down on request.
+Timing and the desired path: ``envs.reference_path``; the objective window ends on arrival at
+C, t_end = t_contact + t_push + t_slide. Joint path: ``controllers.kinematics``, elbow up (the
+elbow above the line from joint 1 to the tip, so no link goes below the ground) or down.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from controllers import kinematics
 from controllers.exceptions import InvalidParameterError
 from controllers.reference import Reference
+from envs.reference_path import build_reference, desired_force, desired_tip
 
 INTEGRATORS: tuple[str, ...] = ("Euler", "implicitfast", "implicit")
 PHASES: tuple[str, ...] = ("approach", "push", "slide")
@@ -146,74 +143,34 @@ class Scenario:
         t = np.asarray(t, dtype=float)
         return (t >= self.t_contact).astype(int) + (t >= self.t_slide_start).astype(int)
 
-    # -- desired motion and force ---------------------------------------------------------------
+    # -- desired motion and force (envs.reference_path), kinematics (controllers.kinematics) --
     def desired_tip(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Desired tip position, velocity and acceleration at t, each of shape t.shape + (2,)."""
-        t = np.asarray(t, dtype=float)
-        a, b, c = self.point_a, self.point_b, self.point_c
-        s1, ds1, dds1 = _quintic(t / self.t_contact)
-        s2, ds2, dds2 = _quintic((t - self.t_slide_start) / self.t_slide)
-        approaching = (t < self.t_contact)[..., None]
-        x = np.where(
-            approaching, a + np.multiply.outer(s1, b - a), b + np.multiply.outer(s2, c - b)
-        )
-        v = np.where(
-            approaching,
-            np.multiply.outer(ds1 / self.t_contact, b - a),
-            np.multiply.outer(ds2 / self.t_slide, c - b),
-        )
-        acc = np.where(
-            approaching,
-            np.multiply.outer(dds1 / self.t_contact**2, b - a),
-            np.multiply.outer(dds2 / self.t_slide**2, c - b),
-        )
-        return x, v, acc
+        return desired_tip(self, t)
 
     def desired_force(self, t: float | np.ndarray) -> np.ndarray:
         """Desired normal force F_d(t): 0 before contact, a quintic ramp, then ``force``."""
-        s, _, _ = _quintic((np.asarray(t, dtype=float) - self.t_contact) / self.t_push)
-        return self.force * s
+        return desired_force(self, t)
 
     def inverse_kinematics(self, p: np.ndarray) -> np.ndarray:
         """Joint angles (theta1, theta2) for the tip centre at p (..., 2) on the elbow branch."""
-        p = np.asarray(p, dtype=float)
-        l1, l2 = self.link_lengths
-        r2 = np.sum(p**2, axis=-1)
-        c2 = np.clip((r2 - l1**2 - l2**2) / (2 * l1 * l2), -1.0, 1.0)
-        q2 = np.arccos(c2) * (-1.0 if self.elbow == "up" else 1.0)
-        q1 = np.arctan2(p[..., 1], p[..., 0]) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
-        return np.stack([q1, q2], axis=-1)
+        return kinematics.inverse_kinematics(p, self.link_lengths, self.elbow)
 
     def forward_kinematics(self, q: np.ndarray) -> np.ndarray:
         """Tip centre position of Eq. 8 for joint angles q (..., 2)."""
-        q = np.asarray(q, dtype=float)
-        l1, l2 = self.link_lengths
-        q12 = q[..., 0] + q[..., 1]
-        return np.stack(
-            [
-                l1 * np.cos(q[..., 0]) + l2 * np.cos(q12),
-                l1 * np.sin(q[..., 0]) + l2 * np.sin(q12),
-            ],
-            axis=-1,
-        )
+        return kinematics.forward_kinematics(q, self.link_lengths)
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Tip Jacobian of Eq. 9 for q (..., 2), shape (..., 2, 2)."""
-        q = np.asarray(q, dtype=float)
-        l1, l2 = self.link_lengths
-        s1, c1 = np.sin(q[..., 0]), np.cos(q[..., 0])
-        s12, c12 = np.sin(q[..., 0] + q[..., 1]), np.cos(q[..., 0] + q[..., 1])
-        row_x = np.stack([-l1 * s1 - l2 * s12, -l2 * s12], axis=-1)
-        row_y = np.stack([l1 * c1 + l2 * c12, l2 * c12], axis=-1)
-        return np.stack([row_x, row_y], axis=-2)
+        return kinematics.jacobian(q, self.link_lengths)
 
     def initial_qpos(self) -> np.ndarray:
         """Joint angles at A (the arm starts at rest there)."""
         return self.inverse_kinematics(self.point_a)
 
     def reference(self) -> Reference:
-        """Desired tip motion, force and joint motion on the control grid (cached per scenario)."""
-        return _reference(self)
+        """The desired trajectory on the control grid (cached per scenario)."""
+        return build_reference(self)
 
     def replace(self, **changes: object) -> Scenario:
         """A copy with some fields changed (validated again)."""
@@ -227,46 +184,6 @@ class Scenario:
             out[name] = getattr(self, name).tolist()
         out["t_end"] = self.t_end
         return out
-
-
-def _quintic(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Minimum-jerk blend s(tau) on [0, 1] (clamped outside) and its first two derivatives."""
-    tau = np.clip(tau, 0.0, 1.0)
-    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-    ds = 30.0 * tau**2 * (1.0 - tau) ** 2
-    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
-    return s, ds, dds
-
-
-@functools.lru_cache(maxsize=16)
-def _reference(scenario: Scenario) -> Reference:
-    t = scenario.times()
-    x, xdot, xddot = scenario.desired_tip(t)
-    q = scenario.inverse_kinematics(x)
-    jac = scenario.jacobian(q)
-    qdot = np.linalg.solve(jac, xdot[..., None])[..., 0]
-    l1, l2 = scenario.link_lengths
-    w1, w12 = qdot[:, 0], qdot[:, 0] + qdot[:, 1]
-    q12 = q[:, 0] + q[:, 1]
-    jdot_qdot = np.stack(
-        [
-            -l1 * np.cos(q[:, 0]) * w1**2 - l2 * np.cos(q12) * w12**2,
-            -l1 * np.sin(q[:, 0]) * w1**2 - l2 * np.sin(q12) * w12**2,
-        ],
-        axis=-1,
-    )
-    qddot = np.linalg.solve(jac, (xddot - jdot_qdot)[..., None])[..., 0]
-    return Reference(
-        t=t,
-        x=x,
-        xdot=xdot,
-        xddot=xddot,
-        force=scenario.desired_force(t),
-        normal=scenario.normal,
-        q=q,
-        qdot=qdot,
-        qddot=qddot,
-    )
 
 
 def _check(ok: bool, field: str, value: object, allowed: str) -> None:
