@@ -3,7 +3,7 @@
 Prints, on the default scenario:
   bare      mj_step(m, d, nstep) in C with fixed controls on the compiled twin (the limit)
   evaluate  per simulated step on 1 thread and on all threads (a population of --batch gains)
-  python    the reference controller (simulate) per simulated step
+  python    the Python controller (simulate) per simulated step
 and the ratios against the issue's targets.
 
     python benchmarks/rollout.py [--batch 32] [--repeat 3]

@@ -1,4 +1,4 @@
-"""Impedance controllers: the reference law through mjData, its gains and feedforward modes."""
+"""Impedance controllers: the Python controller through mjData, its gains and feedforward modes."""
 
 from controllers import paper
 from controllers.exceptions import (

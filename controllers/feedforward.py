@@ -54,7 +54,7 @@ def desired_torques(model: mujoco.MjModel, reference: Reference) -> np.ndarray:
 
     Contacts are disabled because ``mj_inverse`` at a state touching the wall would include the
     contact force in the torque. ``model`` must not use body ``gravcomp`` (it would be subtracted
-    as a passive force): pass the reference model of ``envs.make_model``.
+    as a passive force): pass the model of ``envs.make_model`` (joint motors only).
     """
     m = _contact_free_copy(model)
     d = mujoco.MjData(m)

@@ -1,4 +1,5 @@
-"""The paper's Jacobian-transpose impedance law (Eq. 7, 10, 11) evaluated through mjData.
+"""The Python controller: the paper's Jacobian-transpose impedance law (Eq. 7, 10, 11) through
+mjData, one step at a time (``envs.batch`` compiles the same law into the model).
 
     e   = x_d - x
     F   = k e + b (xdot_d - xdot) + i * integral(e dt) + F_d(t) n        (Eq. 7 and 11)
@@ -22,11 +23,11 @@ from controllers.reference import Reference
 
 
 class ImpedanceController:
-    """Reference implementation of the impedance law for one ``MjData``.
+    """The Python controller: the impedance law for one ``MjData``, step by step.
 
     Args:
-        model: the arm model (``envs.make_model``), with the two joint motors.
-        reference: desired motion and force on the control grid.
+        model: the model of the arm (``envs.make_model``), with the two joint motors.
+        reference: the desired trajectory (motion and force) on the control grid.
         gains: the impedance gains; ``set_gains`` changes them between steps.
         feedforward: one of ``controllers.FEEDFORWARD_MODES``.
         site: the tip site whose position is controlled.
@@ -58,9 +59,6 @@ class ImpedanceController:
         )
         self._weight = (-float(model.body_subtreemass[1]) * np.asarray(model.opt.gravity)).tolist()
         self.integral = np.zeros(2)
-        #: The last interaction force F [N] and error e [m], for logging.
-        self.last_force = np.zeros(2)
-        self.last_error = np.zeros(2)
 
     def set_gains(self, gains: ImpedanceGains) -> None:
         """Sets (k, b, i) for the following steps (variable impedance)."""
@@ -73,23 +71,25 @@ class ImpedanceController:
         """Clears the integral state."""
         self.integral[:] = 0.0
 
-    def torque(self, data: mujoco.MjData, k: int, x_offset: np.ndarray | None = None) -> np.ndarray:
-        """Joint torques for control step ``k`` at the state in ``data``.
+    def torque(
+        self, data: mujoco.MjData, step: int, x_offset: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Joint torques for control step ``step`` at the state in ``data``.
 
         Args:
             data: positions and velocities computed (after ``mj_step1``).
-            k: index into the reference grid.
+            step: index into the desired trajectory's grid.
             x_offset: optional shift of the virtual trajectory x_d [m] (the env's offset mode).
         """
         mujoco.mj_jacSite(self.model, data, self._jac, None, self._site)
         (j00, j01), (j10, j11) = self._jac[:2].tolist()
         w0, w1 = data.qvel.tolist()
         x0, x1 = data.site_xpos[self._site, :2].tolist()
-        xd0, xd1 = self._x_d[k]
+        xd0, xd1 = self._x_d[step]
         if x_offset is not None:
             xd0, xd1 = xd0 + float(x_offset[0]), xd1 + float(x_offset[1])
-        vd0, vd1 = self._xdot_d[k]
-        p0, p1 = self._push[k]
+        vd0, vd1 = self._xdot_d[step]
+        p0, p1 = self._push[step]
         e0, e1 = xd0 - x0, xd1 - x1
         i0, i1 = self.integral.tolist()
         kk, bb, ii = self._k, self._b, self._i
@@ -97,13 +97,11 @@ class ImpedanceController:
         f1 = kk * e1 + bb * (vd1 - (j10 * w0 + j11 * w1)) + ii * i1 + p1
         dt = self._dt
         self.integral[0], self.integral[1] = i0 + e0 * dt, i1 + e1 * dt
-        self.last_force = (f0, f1)
-        self.last_error = (e0, e1)
-        t0, t1 = self.feedforward_torque(data, k)
+        t0, t1 = self.feedforward_torque(data, step)
         return np.array([j00 * f0 + j10 * f1 + t0, j01 * f0 + j11 * f1 + t1])
 
-    def feedforward_torque(self, data: mujoco.MjData, k: int) -> tuple[float, float]:
-        """tau_ff of the feedforward mode at step ``k`` and the state in ``data``."""
+    def feedforward_torque(self, data: mujoco.MjData, step: int) -> tuple[float, float]:
+        """tau_ff of the feedforward mode at step ``step`` and the state in ``data``."""
         mode = self.feedforward
         if mode == "gravity":  # g(q) = -M_arm J_com^T g, in Python floats (runs every step)
             mujoco.mj_jacSubtreeCom(self.model, data, self._scratch, 1)
@@ -113,6 +111,6 @@ class ImpedanceController:
         if mode == "bias":
             return tuple(data.qfrc_bias.tolist())
         if mode == "computed_torque":
-            mqdd = mass_times(self.model, data.M, self.reference.qddot[k])
+            mqdd = mass_times(self.model, data.M, self.reference.qddot[step])
             return tuple((mqdd + data.qfrc_bias).tolist())
-        return self._tau_desired[k]
+        return self._tau_desired[step]

@@ -64,3 +64,21 @@ def jacobian_dot_qdot(
         ],
         axis=-1,
     )
+
+
+def gravity_torque(
+    q: np.ndarray,
+    link_lengths: tuple[float, float],
+    link_masses: tuple[float, float],
+    gravity: float,
+) -> np.ndarray:
+    """g(q) = dV/dq of Eq. 3 for two uniform rods, shape (..., 2) [N m].
+
+    The gravity model a controller holds of its arm (it cannot read the simulator): exact for the
+    links, blind to anything else the arm carries (a payload).
+    """
+    q = np.asarray(q, dtype=float)
+    (l1, l2), (m1, m2) = link_lengths, link_masses
+    c1, c12 = np.cos(q[..., 0]), np.cos(q[..., 0] + q[..., 1])
+    elbow = gravity * m2 * 0.5 * l2 * c12
+    return np.stack([gravity * (0.5 * m1 + m2) * l1 * c1 + elbow, elbow], axis=-1)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import heapq
 import math
 import os
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ import mujoco.batch
 import mujoco.rollout
 import numpy as np
 
+from controllers.exceptions import InvalidParameterError
 from controllers.feedforward import check_feedforward, desired_torques, mass_times
 from controllers.gains import validate_gain_batch
 from envs.health import CHECK_EVERY, healthy
@@ -102,7 +104,7 @@ def evaluate(
         gains: (N, 3) candidates, finite and >= 0 (checked before anything runs).
         scenario: the task; the paper's defaults when None.
         feedforward: one of ``controllers.FEEDFORWARD_MODES``; ``"gravity"`` and ``"desired"``
-            run compiled and threaded, the others through the Python reference.
+            run compiled and threaded, the others through the Python controller's law in lockstep.
         threads: worker threads (default: all cores).
         records: also return the ``CandidateRecord`` of the best ``records`` candidates.
 
@@ -114,15 +116,15 @@ def evaluate(
     check_feedforward(feedforward)
     scenario = scenario or Scenario()
     threads = _check_threads(threads)
-    if not isinstance(records, int) or records < 0:
-        raise ValueError(f"records={records!r} is invalid: an int >= 0")
+    if isinstance(records, bool) or not isinstance(records, int) or records < 0:
+        raise InvalidParameterError("records", records, "an int >= 0")
     if feedforward in COMPILED_MODES:
         f, kept = _evaluate_compiled(batch, scenario, feedforward, threads, records)
     else:
         f, kept = _evaluate_lockstep(batch, scenario, feedforward, threads, records)
     if records == 0:
         return f
-    return f, sorted(kept, key=lambda r: r.f_obj)[:records]
+    return f, kept
 
 
 def _check_threads(threads: int | None) -> int:
@@ -134,7 +136,7 @@ def _check_threads(threads: int | None) -> int:
             else os.cpu_count() or 1,
         )
     if not isinstance(threads, int) or threads < 1:
-        raise ValueError(f"threads={threads!r} is invalid: an int >= 1 (or None for all cores)")
+        raise InvalidParameterError("threads", threads, "an int >= 1 (or None for all cores)")
     return threads
 
 
@@ -204,7 +206,7 @@ def _evaluate_compiled(
     n, dt = ref.n, scenario.timestep
     datas = [mujoco.MjData(twin.model) for _ in range(threads)]
     f = np.empty(len(batch))
-    kept: list[CandidateRecord] = []
+    best = _Best(records)
     expected_time = (np.arange(n) + 1) * dt
     for start in range(0, len(batch), CHUNK):
         chunk = batch[start : start + CHUNK]
@@ -216,51 +218,79 @@ def _evaluate_compiled(
             nstep=n,
         )
         for j, gains in enumerate(chunk):
-            sd = sensordata[j]
-            x = sd[:, twin.pos][:, :2]
-            found, fn = sd[:, twin.contact], sd[:, twin.contact + 1]
-            st = state[j]
-            diverged = not np.all(healthy(st[:, 0], expected_time, st[:, twin.qvel], st))
-            fn = filter_force(fn, dt, scenario.force_filter_hz)
-            if diverged:
-                value, k1 = math.inf, None
-            else:
-                value, k1 = objective(
-                    ref.x, x, fn, ref.force, found > 0, dt, scenario.position_weight
-                )
-            f[start + j] = value
-            if records and _worth_keeping(kept, value, records):
-                kept.append(
-                    CandidateRecord(
-                        gains.copy(),
-                        value,
-                        fn.copy(),
-                        x.copy(),
-                        None if k1 is None else float(ref.t[k1]),
-                        diverged,
-                        scenario,
-                    )
-                )
+            sd, st = sensordata[j], state[j]
+            alive = bool(np.all(healthy(st[:, 0], expected_time, st[:, twin.qvel], st)))
+            f[start + j] = _score(
+                scenario,
+                gains,
+                sd[:, twin.pos][:, :2],
+                sd[:, twin.contact],
+                sd[:, twin.contact + 1],
+                alive,
+                best,
+            )
         del state, sensordata
-    return f, kept
+    return f, best.records()
 
 
-def _worth_keeping(kept: list[CandidateRecord], value: float, records: int) -> bool:
-    """Whether a candidate of f_obj ``value`` belongs to the best ``records``; if it does and the
-    list is full, the current worst is dropped to make room."""
-    if len(kept) < records:
-        return True
-    worst = max(range(len(kept)), key=lambda r: kept[r].f_obj)
-    if value < kept[worst].f_obj:
-        kept.pop(worst)
-        return True
-    return False
+def _score(
+    scenario: Scenario,
+    gains: np.ndarray,
+    x: np.ndarray,
+    found: np.ndarray,
+    fn_raw: np.ndarray,
+    alive: bool,
+    best: _Best,
+) -> float:
+    """f_obj of one candidate from its recorded tip path and contact force; offers its record.
+
+    The one scoring of both paths: the force-sensor model, Eq. 12 on the contact window, +inf
+    for a diverged candidate.
+    """
+    ref, dt = scenario.reference(), scenario.timestep
+    fn = filter_force(fn_raw, dt, scenario.force_filter_hz)
+    if alive:
+        value, start = objective(ref.x, x, fn, ref.force, found > 0, dt, scenario.position_weight)
+    else:
+        value, start = math.inf, None
+    if best.wants(value):
+        t1 = None if start is None else float(ref.t[start])
+        best.add(CandidateRecord(gains.copy(), value, fn.copy(), x.copy(), t1, not alive, scenario))
+    return value
+
+
+class _Best:
+    """The ``size`` best candidate records seen so far: a bounded max-heap on f_obj."""
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self._heap: list[tuple[float, int, CandidateRecord]] = []  # (-f_obj, -order, record)
+        self._count = 0
+
+    def wants(self, value: float) -> bool:
+        """Whether a candidate of f_obj ``value`` would enter the best ``size``."""
+        if self.size == 0:
+            return False
+        return len(self._heap) < self.size or value < -self._heap[0][0]
+
+    def add(self, record: CandidateRecord) -> None:
+        """Keeps ``record``, dropping the worst kept one if the heap is full (ties: the later)."""
+        item = (-record.f_obj, -self._count, record)
+        self._count += 1
+        if len(self._heap) < self.size:
+            heapq.heappush(self._heap, item)
+        else:
+            heapq.heapreplace(self._heap, item)
+
+    def records(self) -> list[CandidateRecord]:
+        """The kept records, best first (ties in the order they came)."""
+        return [r for _, _, r in sorted(self._heap, key=lambda item: (-item[0], -item[1]))]
 
 
 def _evaluate_lockstep(
     batch: np.ndarray, scenario: Scenario, feedforward: str, threads: int, records: int
 ) -> tuple[np.ndarray, list[CandidateRecord]]:
-    """The reference law vectorised over candidates, all stepped together by ``mujoco.batch``.
+    """The Python controller's law vectorised over candidates, stepped together by ``mujoco.batch``.
 
     Each step computes, for every candidate at once and with the same floating-point
     operations as ``ImpedanceController.torque``, the tip Jacobian (MuJoCo's own formula from
@@ -319,30 +349,11 @@ def _evaluate_lockstep(
         found[:, k], fn[:, k] = sd[:, contact], sd[:, contact + 1]
         if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
             alive &= healthy(clock, (k + 1) * dt, qvel, qpos)
-    f = np.empty(nsim)
-    kept: list[CandidateRecord] = []
-    for j in range(nsim):
-        fn_j = filter_force(fn[j], dt, scenario.force_filter_hz)
-        if alive[j]:
-            value, k1 = objective(
-                ref.x, x[j], fn_j, ref.force, found[j] > 0, dt, scenario.position_weight
-            )
-        else:
-            value, k1 = math.inf, None
-        f[j] = value
-        if records and _worth_keeping(kept, value, records):
-            kept.append(
-                CandidateRecord(
-                    batch[j].copy(),
-                    value,
-                    fn_j.copy(),
-                    x[j].copy(),
-                    None if k1 is None else float(ref.t[k1]),
-                    not alive[j],
-                    scenario,
-                )
-            )
-    return f, kept
+    best = _Best(records)
+    f = np.array(
+        [_score(scenario, batch[j], x[j], found[j], fn[j], alive[j], best) for j in range(nsim)]
+    )
+    return f, best.records()
 
 
 def _dof_chain(model: mujoco.MjModel, body: int) -> list[int]:

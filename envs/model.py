@@ -28,6 +28,7 @@ MOTORS = ("shoulder", "elbow")
 #: Geoms that only draw (no mass, no collision).
 VISUAL_GEOMS = ("backdrop", "ground", "link1", "link2", "wall_visual")
 IMPEDANCE_ACTUATORS = ("impedance_x", "impedance_y")
+PAYLOAD_BODY = "payload"
 
 
 def make_spec(
@@ -41,7 +42,7 @@ def make_spec(
     Args:
         scenario: the task; the paper's defaults when None.
         impedance_actuators: keep the two Cartesian ``<pid>`` actuators of the compiled
-            impedance law (used by the batched evaluator); the reference model has only the
+            impedance law (used by the batched evaluator); the model of ``simulate`` has only the
             joint motors.
         gravcomp: compensate gravity on both links through body ``gravcomp`` (the compiled
             form of the ``"gravity"`` feedforward).
@@ -93,6 +94,20 @@ def make_spec(
         geom.condim = 3 if s.friction > 0 else 1
         geom.friction = [s.friction, 0.005, 0.0001]
 
+    # A real arm's imperfections that are physics (the controller's side is controllers.measured).
+    if s.payload > 0:  # a point mass at the tip, not compensated by gravcomp
+        load = spec.body("link2").add_body(name=PAYLOAD_BODY, pos=[l2, 0.0, 0.0])
+        load.mass = s.payload
+        load.inertia = [1e-9, 1e-9, 1e-9]
+        load.explicitinertial = True
+    for name in MOTORS:
+        motor = spec.actuator(name)
+        if s.torque_limit is not None:
+            motor.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            motor.forcerange = [-s.torque_limit, s.torque_limit]
+        if s.delay_steps > 0:  # ctrl reaches the joint delay_steps physics steps later
+            motor.delay = s.delay_steps * s.timestep
+            motor.nsample = s.delay_steps + 1
     if not impedance_actuators:
         for name in IMPEDANCE_ACTUATORS:
             spec.delete(spec.actuator(name))

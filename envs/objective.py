@@ -4,8 +4,8 @@
 
 t1 is the first sample in contact with the wall (detected, not scheduled), t2 the arrival at C
 (the end of the episode). F_d follows the force ramp (it is the paper's 50 N from t_contact +
-t_push on). The integral is the left rectangle rule on the control grid: sample k holds the state
-at t_k and the contact force of the step t_k -> t_k + dt.
+t_push on). The integral is the left rectangle rule on the control grid: sample j holds the state
+at t_j and the contact force of the step t_j -> t_j + dt.
 """
 
 from __future__ import annotations
@@ -34,17 +34,43 @@ def contact_index(in_contact: np.ndarray) -> int | None:
     return int(hits[0]) if hits.size else None
 
 
+class ForceSensor:
+    """A first-order force sensor: the exact discretisation of 1 / (1 + s / (2 pi f)).
+
+    One implementation for both uses: ``step`` filters one sample at a time (the env) and
+    ``filter`` a whole record from a fresh state (``simulate``, ``evaluate``), with the same
+    arithmetic. ``bandwidth_hz=None`` is an ideal sensor (the raw force passes through).
+    """
+
+    def __init__(self, dt: float, bandwidth_hz: float | None) -> None:
+        self.alpha = (
+            None if bandwidth_hz is None else 1.0 - math.exp(-2.0 * math.pi * bandwidth_hz * dt)
+        )
+        self.value = 0.0
+
+    def reset(self) -> None:
+        """Back to the state before the first sample (output 0)."""
+        self.value = 0.0
+
+    def step(self, fn: float) -> float:
+        """The filtered force after one more raw sample ``fn``."""
+        if self.alpha is None:
+            self.value = fn
+        else:
+            self.value += self.alpha * (fn - self.value)
+        return self.value
+
+    def filter(self, fn: np.ndarray) -> np.ndarray:
+        """A whole record filtered from a fresh state (the raw array itself when ideal)."""
+        self.reset()
+        if self.alpha is None:
+            return fn
+        return np.array([self.step(v) for v in fn.tolist()])
+
+
 def filter_force(fn: np.ndarray, dt: float, bandwidth_hz: float | None) -> np.ndarray:
-    """A first-order force sensor (exact discretisation of 1 / (1 + s / (2 pi f))); None = raw."""
-    if bandwidth_hz is None:
-        return fn
-    alpha = 1.0 - math.exp(-2.0 * math.pi * bandwidth_hz * dt)
-    out = np.empty_like(fn)
-    y = 0.0
-    for k, value in enumerate(fn):
-        y += alpha * (value - y)
-        out[k] = y
-    return out
+    """``fn`` through a ``ForceSensor`` of ``bandwidth_hz`` (None: unchanged)."""
+    return ForceSensor(dt, bandwidth_hz).filter(fn)
 
 
 def objective(
@@ -62,8 +88,8 @@ def objective(
     and newtons added as they are). Returns +inf (and None) when the tip never touches the
     wall: an empty window must not look like a perfect score.
     """
-    k1 = contact_index(in_contact)
-    if k1 is None:
+    start = contact_index(in_contact)
+    if start is None:
         return math.inf, None
-    pos, force = integrand(x_d[k1:], x[k1:], fn[k1:], f_d[k1:])
-    return float(dt * (position_weight * np.sum(pos) + np.sum(force))), k1
+    pos, force = integrand(x_d[start:], x[start:], fn[start:], f_d[start:])
+    return float(dt * (position_weight * np.sum(pos) + np.sum(force))), start

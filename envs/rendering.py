@@ -1,4 +1,7 @@
-"""The overlays of Impedance2R as markers of Gymnasium's MuJoCo viewers, and frame captions.
+"""Rendering of Impedance2R: frames through Gymnasium's MuJoCo viewers, overlays, captions.
+
+``render_frame`` is the body of ``Impedance2REnv.render``: it creates the renderer on demand,
+checks the camera and the display, queues the overlays and converts depth to metres.
 
 The env renders through Gymnasium's ``MujocoRenderer`` (``gymnasium.envs.mujoco``); its viewers
 draw every marker queued with ``viewer.add_marker(**marker)`` into the scene after
@@ -16,13 +19,20 @@ from __future__ import annotations
 
 import functools
 import itertools
-from collections.abc import Sequence
-from typing import Any
+import warnings
+from collections import deque
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
+from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
+from controllers.exceptions import InvalidParameterError, UnknownNameError
 from envs.scenario import Scenario
+
+if TYPE_CHECKING:
+    from envs.impedance2r_env import Impedance2REnv
 
 #: Arrow length per newton of contact force [m/N]: 50 N -> 0.3 m.
 FORCE_SCALE = 0.006
@@ -38,6 +48,99 @@ _CAPSULE = mujoco.mjtGeom.mjGEOM_CAPSULE
 _SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
 _ARROW = mujoco.mjtGeom.mjGEOM_ARROW
 _SCRATCH = mujoco.MjvGeom()  # mjv_connector writes here; markers copy size, pos and mat out
+
+
+#: Trail points closer than this to the last one are not stored [m^2].
+TRAIL_SPACING2 = 1e-5
+
+
+def render_frame(
+    env: Impedance2REnv, mujoco_env_render: Callable[[], Any]
+) -> np.ndarray | tuple[np.ndarray, np.ndarray] | None:
+    """One frame of ``env`` in its ``render_mode`` (``MujocoEnv.render`` draws it).
+
+    Raises:
+        UnknownNameError, InvalidParameterError: for a camera the model lacks.
+        RuntimeError: for ``"human"`` without a display (glfw would abort the process).
+    """
+    if env.mujoco_renderer is None:  # closed: a new renderer, as MujocoEnv.__init__ makes
+        env.mujoco_renderer = MujocoRenderer(
+            env.model,
+            env.data,
+            env.default_camera_config,
+            env.width,
+            env.height,
+            env.max_geom,
+            env.camera_id,
+            env.camera_name,
+        )
+    check_camera(env.model, env.camera_name, env.camera_id, env.mujoco_renderer.camera_id)
+    if env.render_mode == "human" and env.mujoco_renderer.viewer is None:
+        check_display()
+    viewer = env.mujoco_renderer._get_viewer(env.render_mode)  # created on the first frame
+    # Gymnasium makes a viewer's context current only when one env holds several; several envs
+    # of one process each hold their own, so select it before every frame.
+    viewer.make_context_current()
+    flags = viewer.scn.flags
+    flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0  # ~5x faster on a CPU renderer (llvmpipe)
+    flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+    if env.overlays and env.render_mode != "depth_array":
+        room = viewer.scn.maxgeom - env.model.ngeom - env.model.nsite - 16
+        for marker in overlay_markers(env.scenario, env.overlay_state(), room):
+            viewer.add_marker(**marker)
+    frame = mujoco_env_render()
+    if env.render_mode == "depth_array":
+        return depth_in_metres(env.model, viewer, frame)
+    if env.render_mode == "rgbd_tuple":
+        return frame[0], depth_in_metres(env.model, viewer, frame[1])
+    return frame
+
+
+def check_camera(
+    model: mujoco.MjModel, camera_name: str | None, camera_id: int | None, resolved_id: int
+) -> None:
+    """Raises for a camera the model lacks (``MujocoRenderer`` would fall back silently)."""
+    names = tuple(model.camera(i).name for i in range(model.ncam))
+    if camera_name is not None and resolved_id < 0:
+        raise UnknownNameError("camera", str(camera_name), names)
+    if camera_id is not None and not -1 <= camera_id < model.ncam:
+        raise InvalidParameterError("camera_id", camera_id, f"in [-1, {model.ncam})")
+
+
+def check_display() -> None:
+    """Raises RuntimeError when glfw cannot start (no display), before a window is attempted."""
+    import glfw
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # glfw warns with its error message; ours says more
+        try:
+            ok = glfw.init()
+        except glfw.GLFWError:
+            ok = False
+    if not ok:
+        raise RuntimeError(
+            "render_mode='human' needs a display: glfw could not initialise (no DISPLAY or "
+            "WAYLAND_DISPLAY?); render offscreen with render_mode='rgb_array' instead."
+        )
+
+
+def depth_in_metres(model: mujoco.MjModel, viewer: Any, depth: np.ndarray) -> np.ndarray:
+    """A viewer's depth buffer as distances [m], as ``mujoco.Renderer`` returns them."""
+    extent = model.stat.extent
+    near, far = model.vis.map.znear * extent, model.vis.map.zfar * extent
+    z = depth.astype(np.float64)  # in [0, 1]
+    if viewer.con.readDepthMap == mujoco.mjtDepthMap.mjDEPTH_ZERONEAR:
+        z = 1.0 - z  # as mjDEPTH_ZEROFAR: 1 at the near plane, 0 at the far plane
+    if viewer.scn.camera[0].orthographic:
+        return (far - z * (far - near)).astype(np.float32)
+    return (far * near / (z * (far - near) + near)).astype(np.float32)
+
+
+def record_trail(trail: deque[tuple[float, float]], tip: Sequence[float]) -> None:
+    """Appends the tip to the overlay trail when it moved more than ``TRAIL_SPACING2``."""
+    x0, x1 = tip
+    if not trail or (x0 - trail[-1][0]) ** 2 + (x1 - trail[-1][1]) ** 2 > TRAIL_SPACING2:
+        trail.append((x0, x1))
 
 
 def overlay_markers(

@@ -1,4 +1,4 @@
-"""One rollout of the scenario through the reference controller, and its trajectory record."""
+"""One rollout of the scenario through the Python controller, and its trajectory record."""
 
 from __future__ import annotations
 
@@ -8,18 +8,22 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from controllers.exceptions import SimulationDivergedError
 from controllers.gains import ImpedanceGains
-from controllers.impedance import ImpedanceController
+from envs.arm import make_controller
 from envs.health import CHECK_EVERY, divergence
 from envs.metrics import SETTLE, force_band, max_position_error, window_mask
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
-from envs.objective import filter_force, integrand, objective
+from envs.objective import contact_index, filter_force, integrand, objective
 from envs.scenario import Scenario
+
+#: ``Trajectory.message`` of a rollout whose tip never reached the wall.
+NEVER_TOUCHED = "the tip never touched the wall"
 
 
 @dataclass(frozen=True, eq=False)
 class Trajectory:
-    """Everything one rollout recorded, sample k at t[k] (state before the step t_k -> t_k + dt).
+    """Everything one rollout recorded, sample j at t[j] (state before the step t_j -> t_j + dt).
 
     Attributes:
         t: (N,) times [s].
@@ -62,6 +66,17 @@ class Trajectory:
         """Whether the tip ever touched the wall."""
         return self.t1 is not None
 
+    def raise_if_diverged(self) -> Trajectory:
+        """Returns self, or raises ``SimulationDivergedError`` (with ``message``) if it diverged.
+
+        ``simulate`` never raises on divergence (an optimizer needs f_obj = inf, not an
+        exception); callers that need a trustworthy trajectory chain this:
+        ``simulate(g, s).raise_if_diverged()``.
+        """
+        if self.diverged:
+            raise SimulationDivergedError(f"gains {self.gains}: {self.message}")
+        return self
+
     def window(self) -> np.ndarray:
         """Boolean mask of the objective window [t1, t2)."""
         return window_mask(self.scenario, self.t1)
@@ -88,14 +103,16 @@ def simulate(
     *,
     feedforward: str = "gravity",
     model: mujoco.MjModel | None = None,
+    seed: int | None = None,
 ) -> Trajectory:
-    """Runs the whole scenario with the reference impedance controller.
+    """Runs the whole scenario with the Python controller.
 
     Args:
         gains: (k, b, i) or ``ImpedanceGains``.
         scenario: the task; the paper's defaults when None.
         feedforward: one of ``controllers.FEEDFORWARD_MODES``.
         model: a prebuilt ``make_model(scenario)`` to skip compiling (it must match scenario).
+        seed: the noise of a scenario with ``torque_noise`` (required there, ignored elsewhere).
 
     Returns:
         The trajectory record with ``f_obj`` (+inf when it diverged or never touched the wall).
@@ -104,7 +121,7 @@ def simulate(
     gains = gains if isinstance(gains, ImpedanceGains) else ImpedanceGains.from_array(gains)
     model = model or make_model(scenario)
     reference = scenario.reference()
-    controller = ImpedanceController(model, reference, gains, feedforward=feedforward)
+    controller = make_controller(model, scenario, gains, feedforward, seed)
     data = mujoco.MjData(model)
     initial_state(model, scenario, data)
 
@@ -115,29 +132,27 @@ def simulate(
     pos_s, vel_s = sensor_slice(model, "tip_pos"), sensor_slice(model, "tip_vel")
     contact = sensor_slice(model, "wall_contact").start  # [found, fx, fy, fz] in the contact frame
     message, steps = "", n
-    for k in range(n):
+    for step in range(n):
         mujoco.mj_step1(model, data)
-        q[k], qdot[k] = data.qpos, data.qvel
-        u = controller.torque(data, k)
+        q[step], qdot[step] = data.qpos, data.qvel
+        u = controller.torque(data, step)
         data.ctrl[motors] = u
         mujoco.mj_step2(model, data)
         sd = data.sensordata
-        x[k], xdot[k], tau[k] = sd[pos_s][:2], sd[vel_s][:2], u
-        found[k], fn[k] = sd[contact], sd[contact + 1]
-        if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
-            reason = divergence(data, (k + 1) * scenario.timestep)
+        x[step], xdot[step], tau[step] = sd[pos_s][:2], sd[vel_s][:2], u
+        found[step], fn[step] = sd[contact], sd[contact + 1]
+        if step % CHECK_EVERY == CHECK_EVERY - 1 or step == n - 1:
+            reason = divergence(data, (step + 1) * scenario.timestep)
             if reason:
-                message, steps = reason, k + 1
+                message, steps = reason, step + 1
                 break
 
     diverged = bool(message)
     fn_measured = filter_force(fn, scenario.timestep, scenario.force_filter_hz)
     if diverged:
-        f_obj = math.inf
-        hits = np.flatnonzero(found[:steps] > 0)
-        k1 = int(hits[0]) if hits.size else None
+        f_obj, contact_step = math.inf, contact_index(found[:steps] > 0)
     else:
-        f_obj, k1 = objective(
+        f_obj, contact_step = objective(
             reference.x,
             x,
             fn_measured,
@@ -146,8 +161,8 @@ def simulate(
             scenario.timestep,
             scenario.position_weight,
         )
-        if k1 is None:
-            message = "the tip never touched the wall"
+        if contact_step is None:
+            message = NEVER_TOUCHED
     return Trajectory(
         t=reference.t,
         q=q,
@@ -161,7 +176,7 @@ def simulate(
         f_d=reference.force,
         tau=tau,
         in_contact=found > 0,
-        t1=None if k1 is None else float(reference.t[k1]),
+        t1=None if contact_step is None else float(reference.t[contact_step]),
         f_obj=f_obj,
         diverged=diverged,
         message=message,

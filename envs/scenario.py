@@ -56,6 +56,20 @@ class Scenario:
             the objective; None uses the raw contact force.
         position_weight: weight of the position term of Eq. 12 [N^2/m^2]; 1 is the paper's sum
             of m^2 and N^2 as printed, 1e6 reads positions in millimetres.
+
+    A real arm's imperfections (each off at its default; any one on makes the controller the
+    measured-state law of ``controllers.measured``, see ``measured_arm``):
+
+    Attributes:
+        encoder_counts: joint encoder counts per revolution (None: exact joint angles).
+        velocity_filter_hz: first-order filter on the finite-difference joint velocity [Hz]
+            (None: the raw difference of encoder readings).
+        actuation_delay: delay from the torque command to the joint [s], a multiple of
+            ``timestep`` (MuJoCo's actuator ``delay``).
+        torque_limit: |tau| limit of each joint motor [N m] (MuJoCo's ``forcerange``).
+        payload: point mass at the tip [kg] that the controller's gravity model does not know.
+        torque_noise: standard deviation of white torque noise added to each motor command
+            every physics step [N m], drawn from the ``seed`` of ``simulate``/``evaluate``.
     """
 
     link_lengths: tuple[float, float] = (1.0, 1.0)
@@ -79,6 +93,12 @@ class Scenario:
     elbow: str = "up"
     force_filter_hz: float | None = None
     position_weight: float = 1.0
+    encoder_counts: int | None = None
+    velocity_filter_hz: float | None = None
+    actuation_delay: float = 0.0
+    torque_limit: float | None = None
+    payload: float = 0.0
+    torque_noise: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("link_lengths", "link_masses", "solref", "solimp"):
@@ -117,6 +137,23 @@ class Scenario:
     def point_a(self) -> np.ndarray:
         """The start, in free space."""
         return self.point_b - self.approach * self.normal
+
+    @property
+    def measured_arm(self) -> bool:
+        """Whether any real-arm imperfection is on (the controller then reads encoders)."""
+        return (
+            self.encoder_counts is not None
+            or self.velocity_filter_hz is not None
+            or self.actuation_delay > 0
+            or self.torque_limit is not None
+            or self.payload > 0
+            or self.torque_noise > 0
+        )
+
+    @property
+    def delay_steps(self) -> int:
+        """``actuation_delay`` in physics steps."""
+        return round(self.actuation_delay / self.timestep)
 
     # -- timing ------------------------------------------------------------------------------
     @property
@@ -214,6 +251,9 @@ def _validate(s: Scenario) -> None:
         "timestep",
         "friction",
         "position_weight",
+        "actuation_delay",
+        "payload",
+        "torque_noise",
     ):
         _check(_finite(getattr(s, name)), name, getattr(s, name), "a finite number")
     _check(
@@ -249,6 +289,28 @@ def _validate(s: Scenario) -> None:
     _check(s.force >= 0, "force", s.force, ">= 0 [N]")
     _check(s.friction >= 0, "friction", s.friction, ">= 0 (0 = frictionless)")
     _check(s.position_weight >= 0, "position_weight", s.position_weight, ">= 0 [N^2/m^2]")
+    for name in ("actuation_delay", "payload", "torque_noise"):
+        _check(getattr(s, name) >= 0, name, getattr(s, name), ">= 0 (0 = off)")
+    _check(
+        abs(s.actuation_delay / s.timestep - round(s.actuation_delay / s.timestep)) < 1e-9
+        and s.actuation_delay <= 0.05,
+        "actuation_delay",
+        s.actuation_delay,
+        f"a multiple of timestep = {s.timestep} s, at most 0.05 s",
+    )
+    if s.encoder_counts is not None:
+        _check(
+            isinstance(s.encoder_counts, int)
+            and not isinstance(s.encoder_counts, bool)
+            and 16 <= s.encoder_counts <= 2**32,
+            "encoder_counts",
+            s.encoder_counts,
+            "None or an int in [16, 2**32] counts per revolution",
+        )
+    for name in ("velocity_filter_hz", "torque_limit"):
+        value = getattr(s, name)
+        if value is not None:
+            _check(_finite(value) and value > 0, name, value, "None (off) or a number > 0")
     _check(s.integrator in INTEGRATORS, "integrator", s.integrator, f"one of {INTEGRATORS}")
     _check(s.elbow in ("up", "down"), "elbow", s.elbow, "'up' or 'down'")
     _check(

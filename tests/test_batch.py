@@ -1,13 +1,15 @@
-"""evaluate(): the compiled twin equals the reference law, is batch-invariant, flags divergence."""
+"""evaluate(): the compiled twin equals the Python controller, batch-invariant, flags divergence."""
 
+import ctypes
 import math
+import os
 import tracemalloc
 
 import numpy as np
 import pytest
 
 from controllers import InvalidParameterError
-from envs import Scenario, evaluate, simulate
+from envs import Scenario, batch, evaluate, simulate
 from envs.batch import CHUNK
 
 
@@ -113,11 +115,51 @@ def test_bad_threads_and_mode():
         evaluate([[1.0, 1.0, 1.0]], feedforward="nope")
 
 
-def test_peak_memory_of_a_batch_of_64():
-    gains = np.random.default_rng(0).uniform([0, 0, 0], [30, 5, 5], size=(64, 3))
-    evaluate(gains[:1])  # build the cached twin outside the measurement
+def _resident_bytes() -> int:
+    """This process's resident set size (what ``top`` shows), C allocations included."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _rss_growth(run, repeats: int = 4) -> float:
+    run()  # caches (compiled twin, thread pool) are built outside the measurement
+    before = _resident_bytes()
+    for _ in range(repeats):
+        run()
+    return _resident_bytes() - before
+
+
+#: RSS may grow this much over the repeats without counting as a leak [bytes].
+LEAK_TOLERANCE = 30e6
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="needs Linux /proc")
+def test_repeated_batches_do_not_grow_resident_memory():
+    gains = np.random.default_rng(0).uniform([0, 0, 0], [30, 5, 5], size=(2 * CHUNK, 3))
+    short = Scenario(t_contact=1.0, t_push=0.5, t_slide=1.0)
+    assert _rss_growth(lambda: evaluate(gains, short)) < LEAK_TOLERANCE
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="needs Linux /proc")
+def test_the_memory_check_catches_a_c_leak_that_tracemalloc_misses(monkeypatch):
+    """A runner that leaks 20 MB of C memory per call (as a MuJoCo buffer would)."""
+    libc = ctypes.CDLL(None)
+    libc.malloc.restype = ctypes.c_void_p
+    libc.malloc.argtypes = [ctypes.c_size_t]
+    libc.memset.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_size_t]
+    real = batch._runner
+
+    def leaky_runner(threads):
+        block = libc.malloc(20_000_000)
+        libc.memset(block, 1, 20_000_000)  # touched, so resident; never freed
+        return real(threads)
+
+    monkeypatch.setattr(batch, "_runner", leaky_runner)
+    gains = np.random.default_rng(0).uniform([0, 0, 0], [30, 5, 5], size=(4, 3))
+    short = Scenario(t_contact=1.0, t_push=0.5, t_slide=1.0)
     tracemalloc.start()
-    evaluate(gains)
+    evaluate(gains, short)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    assert peak < 200e6
+    assert peak < 20e6  # tracemalloc does not see the leak ...
+    assert _rss_growth(lambda: evaluate(gains, short)) > LEAK_TOLERANCE  # ... the RSS check does

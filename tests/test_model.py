@@ -151,7 +151,7 @@ def test_scenario_drives_timestep_integrator_contact():
 def test_sensors_and_camera_exist(model):
     assert sensor_slice(model, "wall_contact").stop - sensor_slice(model, "wall_contact").start == 4
     assert model.camera("side").id >= 0
-    assert model.nu == 2  # the reference model has only the joint motors
+    assert model.nu == 2  # the model of simulate has only the joint motors
 
 
 def test_compiled_twin_has_pid_and_gravcomp():

@@ -12,6 +12,7 @@ import pytest
 
 import envs  # noqa: F401  (registers the env and picks MUJOCO_GL first)
 from controllers import PAPER_OPTIMUM
+from controllers.exceptions import InvalidParameterError, UnknownNameError
 from envs.impedance2r_env import Impedance2REnv, gains_to_action
 from envs.registration import ENV_ID
 from envs.rendering import FORCE_RGBA, draw_caption
@@ -106,8 +107,11 @@ def test_free_camera_and_bad_camera():
     assert e.render().std() > 10
     e.close()
     bad = Impedance2REnv(render_mode="rgb_array", camera_name="nope", **SIZE)
-    with pytest.raises(ValueError, match="nope"):
+    with pytest.raises(UnknownNameError, match=r"nope.*side"):
         bad.render()
+    bad_id = Impedance2REnv(render_mode="rgb_array", camera_name=None, camera_id=5, **SIZE)
+    with pytest.raises(InvalidParameterError, match="camera_id"):
+        bad_id.render()
 
 
 @pytest.mark.skipif(

@@ -5,8 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from controllers.exceptions import SimulationDivergedError
 from envs import Scenario, simulate
 from envs.objective import filter_force, integrand, objective
+from envs.rollout import NEVER_TOUCHED
 
 PAPER_INITIAL = (25.0, 3.0, 0.0)
 
@@ -56,11 +58,27 @@ def test_f_obj_converged_in_timestep(gains):
 
 
 def test_never_touching_is_inf():
-    far = Scenario(b_below=0.2, approach=0.4, wall_distance=1.0, force=0.0)
+    # An arm with no spring or damper and no force target: gravity is compensated, so the tip
+    # stays at rest at A, 0.4 m from the wall, for the whole episode.
+    short = Scenario(t_contact=0.5, t_push=0.2, t_slide=0.5, force=0.0)
+    tr = simulate((0.0, 0.0, 0.0), short)
+    assert not tr.diverged and not tr.in_contact.any()
+    assert tr.t1 is None and tr.f_obj == math.inf
+    assert tr.message == NEVER_TOUCHED
+    assert np.max(np.linalg.norm(tr.x - short.point_a, axis=1)) < 1e-3  # it really stayed at A
+    # The same scenario with a spring reaches the wall: the case above is not vacuous.
+    assert simulate((25.0, 3.0, 0.0), short).touched
     x_d = np.zeros((10, 2))
-    f, k1 = objective(x_d, x_d, np.zeros(10), np.zeros(10), np.zeros(10, bool), 1e-3)
-    assert f == math.inf and k1 is None
-    assert far.force == 0.0
+    f, start = objective(x_d, x_d, np.zeros(10), np.zeros(10), np.zeros(10, bool), 1e-3)
+    assert f == math.inf and start is None
+
+
+def test_raise_if_diverged():
+    ok = simulate((25.0, 3.0, 0.0), Scenario(t_contact=0.5, t_push=0.2, t_slide=0.5))
+    assert ok.raise_if_diverged() is ok
+    bad = simulate((1e8, 0.0, 0.0))
+    with pytest.raises(SimulationDivergedError, match="unstable"):
+        bad.raise_if_diverged()
 
 
 @pytest.mark.parametrize(

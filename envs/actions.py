@@ -1,0 +1,74 @@
+"""Actions of ``Impedance2R-v0``: the map between a ``"gains"`` action and a task's gain box,
+and the argument checks the env shares."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from controllers.exceptions import InvalidParameterError
+from controllers.gains import ImpedanceGains
+from controllers.paper import GAIN_BOUNDS
+
+Bounds = tuple[tuple[float, float], ...]
+
+
+def action_to_gains(
+    action: np.ndarray | list[float] | tuple[float, ...], bounds: Bounds = GAIN_BOUNDS
+) -> ImpedanceGains:
+    """Maps a ``"gains"`` action in [-1, 1]^3 affinely onto ``bounds`` (clipped first).
+
+    g = lo + (a + 1) / 2 * (hi - lo), so -1 -> lower bound, +1 -> upper bound.
+
+    Raises:
+        InvalidParameterError: if the action is not three finite numbers.
+    """
+    a = np.clip(finite_vector(action, 3, "action"), -1.0, 1.0)
+    lo, hi = np.array(bounds).T
+    return ImpedanceGains.from_array(lo + (a + 1.0) * 0.5 * (hi - lo))
+
+
+def gains_to_action(
+    gains: ImpedanceGains | np.ndarray | list[float] | tuple[float, ...],
+    bounds: Bounds = GAIN_BOUNDS,
+) -> np.ndarray:
+    """The ``"gains"`` action (float64, in [-1, 1]^3) that selects ``gains`` in ``bounds``.
+
+    Raises:
+        InvalidParameterError: if a gain is outside ``bounds`` (not reachable by an action).
+    """
+    g = gains.as_array() if isinstance(gains, ImpedanceGains) else finite_vector(gains, 3, "gains")
+    lo, hi = np.array(bounds).T
+    for name, value, low, high in zip("kbi", g.tolist(), lo.tolist(), hi.tolist(), strict=True):
+        if not low <= value <= high:
+            raise InvalidParameterError(name, value, f"in [{low}, {high}] (the task's box)")
+    return 2.0 * (g - lo) / (hi - lo) - 1.0
+
+
+def finite_vector(value: object, n: int, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(name, value, f"{n} finite numbers") from None
+    if arr.ndim > 1 or arr.size != n or not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(
+            name, value, f"shape ({n},), finite numbers (NaN and inf are rejected; others clipped)"
+        )
+    return arr.reshape(-1)
+
+
+def check_int(value: object, name: str, minimum: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise InvalidParameterError(name, value, f"an integer >= {minimum}")
+
+
+def check_number(value: object, name: str, *, positive: bool = False) -> None:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidParameterError(name, value, "a finite number") from None
+    if not math.isfinite(v) or v < 0 or (positive and v == 0):
+        raise InvalidParameterError(
+            name, value, "a finite number " + ("> 0" if positive else ">= 0")
+        )
