@@ -39,6 +39,7 @@ import numpy as np
 from controllers.exceptions import InvalidParameterError
 from controllers.feedforward import check_feedforward, desired_torques, mass_times
 from controllers.gains import validate_gain_batch
+from envs.arm import check_measured_feedforward, measured_law, torque_noise
 from envs.health import CHECK_EVERY, healthy
 from envs.metrics import SETTLE, force_band, max_position_error
 from envs.model import (
@@ -97,6 +98,7 @@ def evaluate(
     feedforward: str = "gravity",
     threads: int | None = None,
     records: int = 0,
+    seed: int | None = None,
 ) -> np.ndarray | tuple[np.ndarray, list[CandidateRecord]]:
     """f_obj of Eq. 12 for each row (k, b, i) of ``gains``.
 
@@ -107,6 +109,9 @@ def evaluate(
             run compiled and threaded, the others through the Python controller's law in lockstep.
         threads: worker threads (default: all cores).
         records: also return the ``CandidateRecord`` of the best ``records`` candidates.
+        seed: the noise of a scenario with ``torque_noise`` (required there, ignored elsewhere);
+            every candidate of the batch sees the same noise, so its f_obj does not depend on
+            its batch position or the thread count.
 
     Returns:
         (N,) f_obj, +inf for a candidate that diverged or never touched the wall; and, when
@@ -118,7 +123,11 @@ def evaluate(
     threads = _check_threads(threads)
     if isinstance(records, bool) or not isinstance(records, int) or records < 0:
         raise InvalidParameterError("records", records, "an int >= 0")
-    if feedforward in COMPILED_MODES:
+    if scenario.measured_arm:  # no actuator expresses an encoder-reading law: lockstep
+        check_measured_feedforward(feedforward)
+        torque_noise(scenario, seed)  # a bad seed fails before anything runs
+        f, kept = _evaluate_lockstep(batch, scenario, feedforward, threads, records, seed)
+    elif feedforward in COMPILED_MODES:
         f, kept = _evaluate_compiled(batch, scenario, feedforward, threads, records)
     else:
         f, kept = _evaluate_lockstep(batch, scenario, feedforward, threads, records)
@@ -288,16 +297,23 @@ class _Best:
 
 
 def _evaluate_lockstep(
-    batch: np.ndarray, scenario: Scenario, feedforward: str, threads: int, records: int
+    batch: np.ndarray,
+    scenario: Scenario,
+    feedforward: str,
+    threads: int,
+    records: int,
+    seed: int | None = None,
 ) -> tuple[np.ndarray, list[CandidateRecord]]:
     """The Python controller's law vectorised over candidates, stepped together by ``mujoco.batch``.
 
     Each step computes, for every candidate at once and with the same floating-point
     operations as ``ImpedanceController.torque``, the tip Jacobian (MuJoCo's own formula from
     ``cdof`` and ``subtree_com``), the force of Eq. 7 + 11 and the feedforward, so the result
-    is bit-identical to ``simulate``.
+    is bit-identical to ``simulate``. A real arm (``Scenario.measured_arm``) runs the law of
+    ``controllers.measured`` instead, the same object ``simulate`` steps with one arm.
     """
     model = make_model(scenario)
+    law = measured_law(scenario, batch, seed) if scenario.measured_arm else None
     ref = scenario.reference()
     n, dt, nsim = ref.n, scenario.timestep, len(batch)
     sim = mujoco.batch.Batch(model, nsim=nsim, nthread=threads, persistent=True)
@@ -324,8 +340,16 @@ def _evaluate_lockstep(
     found, fn = np.empty((nsim, n)), np.empty((nsim, n))
     contact = sensor_slice(model, "wall_contact").start
     alive = np.ones(nsim, bool)
-    for k in range(n):
+    for step in range(n):
         p = site_xpos[:, site]  # (nsim, 3)
+        if law is not None:  # a real arm: the law reads the encoders
+            x[:, step] = p[:, :2]
+            ctrl[:, motors] = law.torque(qpos, step)
+            sim.step(stage=mujoco.mjtStage.mjSTAGE_VEL)
+            found[:, step], fn[:, step] = sd[:, contact], sd[:, contact + 1]
+            if step % CHECK_EVERY == CHECK_EVERY - 1 or step == n - 1:
+                alive &= healthy(clock, (step + 1) * dt, qvel, qpos)
+            continue
         # mj_jac, for all dofs at once: cdof_lin + cdof_ang x (point - subtree_com[root])
         o = p - subtree_com[:, root]
         ang, lin = cdof[:, dofs, 0:3], cdof[:, dofs, 3:6]  # (nsim, ndof, 3)
@@ -336,19 +360,19 @@ def _evaluate_lockstep(
         xdot = np.concatenate(
             [jx[:, 0:1] * w0 + jx[:, 1:2] * w1, jy[:, 0:1] * w0 + jy[:, 1:2] * w1], axis=1
         )
-        e = ref.x[k] - p[:, :2]
-        force = kk * e + bb * (ref.xdot[k] - xdot) + ii * integral + push[k]
+        e = ref.x[step] - p[:, :2]
+        force = kk * e + bb * (ref.xdot[step] - xdot) + ii * integral + push[step]
         integral = integral + e * dt
         if feedforward == "bias":
             ff = qfrc_bias
         else:  # computed_torque
-            ff = mass_times(model, mass, ref.qddot[k]) + qfrc_bias
-        x[:, k] = p[:, :2]
+            ff = mass_times(model, mass, ref.qddot[step]) + qfrc_bias
+        x[:, step] = p[:, :2]
         ctrl[:, motors] = jx * force[:, 0:1] + jy * force[:, 1:2] + ff
         sim.step(stage=mujoco.mjtStage.mjSTAGE_VEL)
-        found[:, k], fn[:, k] = sd[:, contact], sd[:, contact + 1]
-        if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
-            alive &= healthy(clock, (k + 1) * dt, qvel, qpos)
+        found[:, step], fn[:, step] = sd[:, contact], sd[:, contact + 1]
+        if step % CHECK_EVERY == CHECK_EVERY - 1 or step == n - 1:
+            alive &= healthy(clock, (step + 1) * dt, qvel, qpos)
     best = _Best(records)
     f = np.array(
         [_score(scenario, batch[j], x[j], found[j], fn[j], alive[j], best) for j in range(nsim)]

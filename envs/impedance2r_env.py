@@ -17,7 +17,7 @@ from assets import ARM_XML
 from controllers.exceptions import InvalidParameterError, UnknownNameError
 from controllers.feedforward import check_feedforward
 from controllers.gains import ImpedanceGains
-from controllers.impedance import ImpedanceController
+from controllers.measured import MeasuredController
 from controllers.paper import PAPER_OPTIMUM
 from envs import rendering
 from envs.actions import (
@@ -28,6 +28,7 @@ from envs.actions import (
     finite_vector,
     gains_to_action,
 )
+from envs.arm import make_controller, torque_noise
 from envs.health import CHECK_EVERY, MAX_JOINT_SPEED, divergence
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import ForceSensor, integrand
@@ -70,7 +71,8 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
     must run inside every physics step (``MujocoEnv.do_simulation`` holds ``ctrl``).
 
     ``task`` (a name of ``envs.TASKS``) selects the scenario and the gain box; ``scenario``
-    overrides the scenario of the task. ``self.scenario`` is the episode's scenario.
+    overrides the scenario of the task. ``self.scenario`` is the episode's scenario: a
+    randomized task draws a new one at every reset (``split`` picks the train or test stream).
 
     ## Action Space
     ``Box(-1, 1, (n,), float64)``; actions outside are clipped, NaN, inf or a wrong shape raise
@@ -113,6 +115,7 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         scenario: Scenario | Mapping[str, Any] | None = None,
         *,
         task: str | Task = "paper",
+        split: str = "train",
         action_mode: str = "gains",
         frame_skip: int = DEFAULT_FRAME_SKIP,
         feedforward: str | None = None,
@@ -140,8 +143,10 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
             kwargs.pop(name, None)
         utils.EzPickle.__init__(self, scenario, **kwargs)
         self.task = task if isinstance(task, Task) else get_task(task)
+        self.split = split
+        self._fixed_scenario = scenario is not None or not self.task.randomized
         if scenario is None:
-            scenario = self.task.scenario
+            scenario = self.task.scenario_for(0, split)  # checks the split
         elif isinstance(scenario, Mapping):
             scenario = Scenario(**scenario)
         elif not isinstance(scenario, Scenario):
@@ -206,12 +211,16 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         )
         self.metadata = {"render_modes": list(RENDER_MODES), "render_fps": round(1.0 / self.dt)}
 
-        # -- the task --------------------------------------------------------------------------
-        self.reference = scenario.reference()
+        self._episode_seed: int | None = None
+        self._setup_scenario()
+
+    def _setup_scenario(self) -> None:
+        """The controller, desired trajectory and buffers of ``self.scenario`` on ``self.model``."""
+        self.reference = self.scenario.reference()
         self._n = self.reference.n
         self._dt_phys = float(self.model.opt.timestep)
-        self.controller = ImpedanceController(
-            self.model, self.reference, self.fixed_gains, feedforward=self.feedforward
+        self.controller = make_controller(
+            self.model, self.scenario, self.fixed_gains, self.feedforward, self._episode_seed or 0
         )
         motors = motor_ctrl_indices(self.model)
         contiguous = motors[1] == motors[0] + 1
@@ -221,12 +230,22 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         self._site = self.model.site("tip").id
         self._sensor_buf = np.zeros((self.frame_skip, self.model.nsensordata))
         self._jac = np.zeros((3, self.model.nv))
-        self._force_sensor = ForceSensor(self._dt_phys, scenario.force_filter_hz)
+        self._force_sensor = ForceSensor(self._dt_phys, self.scenario.force_filter_hz)
         self._x_d_list = self.reference.x.tolist()
         self._xdot_d_list = self.reference.xdot.tolist()
         self._f_d_list = self.reference.force.tolist()
         self._reset_episode_state()
         self._kinematics()
+
+    def _load_scenario(self, scenario: Scenario) -> None:
+        """Rebuilds the model and data for a new scenario (a randomized task's reset)."""
+        self.scenario = scenario
+        self.model, self.data = self._initialize_simulation()
+        self.init_qpos, self.init_qvel = self.data.qpos.copy(), self.data.qvel.copy()
+        if self.mujoco_renderer is not None:  # it holds the old model: a new one on demand
+            self.mujoco_renderer.close()
+            self.mujoco_renderer = None
+        self._setup_scenario()
 
     # -- MujocoEnv hooks ---------------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -282,10 +301,22 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Restores the start of the scenario (see Starting State); ``options`` takes no keys."""
+        """Restores the start of the scenario (see Starting State); ``options`` takes no keys.
+
+        The episode's key is ``seed``, or a draw from ``self.np_random`` when None: it picks a
+        randomized task's wall (``Task.scenario_for``) and a noisy arm's torque noise, the
+        same as ``evaluate(..., seed=key)`` uses.
+        """
         if options:
             raise InvalidParameterError("options", options, "None or {} (no reset options)")
-        return super().reset(seed=seed, options=options)
+        gym.Env.reset(self, seed=seed)  # seeds self.np_random
+        key = seed if seed is not None else int(self.np_random.integers(2**31))
+        self._episode_seed = int(key)
+        if not self._fixed_scenario:
+            self._load_scenario(self.task.scenario_for(self._episode_seed, self.split))
+        elif isinstance(self.controller, MeasuredController):
+            self.controller.law.noise = torque_noise(self.scenario, self._episode_seed)
+        return super().reset(seed=None, options=options)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Runs ``frame_skip`` physics steps with the action held (see the class docstring)."""

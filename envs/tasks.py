@@ -28,7 +28,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from controllers.exceptions import UnknownNameError
+import numpy as np
+
+from controllers.exceptions import InvalidParameterError, UnknownNameError
 from controllers.feedforward import check_feedforward
 from controllers.gains import ImpedanceGains
 from controllers.paper import GAIN_BOUNDS, PAPER_INITIAL
@@ -40,6 +42,41 @@ Bounds = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 WIDE_BOUNDS: Bounds = ((10.0, 3000.0), (0.0, 200.0), (0.0, 500.0))
 #: The position weight of ``wide`` [N^2/m^2] (evidence: docs/landscape.md).
 WIDE_POSITION_WEIGHT = 1e4
+#: The real arm of ``realistic`` (each value's source in ``REALISTIC_SOURCES``).
+REALISTIC_ARM: dict[str, object] = {
+    "encoder_counts": 2**20,
+    "velocity_filter_hz": 200.0,
+    "actuation_delay": 0.001,
+    "torque_limit": 87.0,
+    "payload": 0.5,
+    "torque_noise": 0.1,
+    "friction": 0.0,
+}
+REALISTIC_SOURCES: dict[str, str] = {
+    "encoder_counts": "20-bit absolute joint encoders (2^20 counts/rev), the class fitted to "
+    "collaborative-arm joints; 2^17 makes the velocity estimate chatter (docs/landscape.md)",
+    "velocity_filter_hz": "first-order filter on the encoder difference, 200 Hz at a 1 kHz loop",
+    "actuation_delay": "one cycle of a 1 kHz torque loop (Franka's FCI runs at 1 kHz)",
+    "torque_limit": "87 N m, the Franka Panda's limit on joints 1-4 (not reached by the optimum)",
+    "payload": "0.5 kg tool at the tip, absent from the controller's gravity model",
+    "torque_noise": "0.1 N m white noise per 1 kHz command (assumed: motor current ripple)",
+    "friction": "off: any mu >= 0.002 makes MuJoCo's soft contact drop single samples to 0 N at "
+    "every gain of the box (docs/landscape.md), so Fn cannot meet its band",
+}
+#: Noise seeds that score gains on ``realistic``: one common seed (common random numbers), so
+#: the objective is deterministic and every candidate meets the same noise.
+REALISTIC_NOISE_SEEDS: tuple[int, ...] = (0,)
+#: The distribution of ``randomized`` walls: (field, low, high), uniform and independent.
+RANDOMIZED_RANGES: tuple[tuple[str, float, float], ...] = (
+    ("wall_angle_deg", 55.0, 75.0),
+    ("wall_distance", 0.9, 1.1),
+    ("contact_timeconst", 0.005, 0.04),  # solref[0] [s]: stiffer to softer than MuJoCo's 0.02
+    ("friction", 0.0, 0.0),  # see REALISTIC_SOURCES["friction"]
+    ("payload", 0.0, 1.0),
+    ("force", 30.0, 70.0),
+)
+#: Streams of ``scenario_for``: train and test walls never share a stream.
+SPLITS: tuple[str, ...] = ("train", "test")
 
 
 @dataclass(frozen=True)
@@ -72,6 +109,26 @@ class Task:
         bounds = tuple((float(lo), float(hi)) for lo, hi in self.bounds)
         object.__setattr__(self, "bounds", bounds)
 
+    def scenario_for(self, seed: int, split: str = "train") -> Scenario:
+        """The scenario of an episode reset with ``seed`` (``split`` of a randomized task).
+
+        A fixed task returns its scenario. A randomized one draws each field of
+        ``RANDOMIZED_RANGES`` uniformly from a generator seeded by (seed, split), so the same
+        seed gives the same wall, another seed another wall, and train and test streams differ.
+        """
+        if split not in SPLITS:
+            raise UnknownNameError("split", str(split), SPLITS)
+        if not self.randomized:
+            return self.scenario
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InvalidParameterError("seed", seed, "an int >= 0")
+        rng = np.random.default_rng(
+            np.random.SeedSequence(int(seed), spawn_key=(SPLITS.index(split),))
+        )
+        draw = {name: float(rng.uniform(lo, hi)) for name, lo, hi in RANDOMIZED_RANGES}
+        timeconst = draw.pop("contact_timeconst")
+        return self.scenario.replace(solref=(timeconst, self.scenario.solref[1]), **draw)
+
     @property
     def lower(self) -> tuple[float, float, float]:
         """Lower bounds of (k, b, i)."""
@@ -86,6 +143,7 @@ class Task:
 def _build() -> dict[str, Task]:
     paper = Scenario()
     wide = paper.replace(position_weight=WIDE_POSITION_WEIGHT)
+    realistic = wide.replace(**REALISTIC_ARM)
     tasks = [
         Task(
             "paper",
@@ -102,6 +160,24 @@ def _build() -> dict[str, Task]:
             "(k in [10, 3000] N/m as a Franka Panda accepts, b up to critical damping), "
             "position term weighted 1e4 (1 cm of path error ~ 1 N of force error).",
         ),
+        Task(
+            "realistic",
+            realistic,
+            WIDE_BOUNDS,
+            "wide on a real arm: 20-bit encoders with a filtered finite-difference velocity, "
+            "1 ms actuation delay, 87 N m torque limits, a 0.5 kg payload the gravity model "
+            "does not know and 0.1 N m torque noise (seeded; f_obj at seed 0).",
+            noise_seeds=REALISTIC_NOISE_SEEDS,
+        ),
+        Task(
+            "randomized",
+            wide,
+            WIDE_BOUNDS,
+            "wide with a new wall at every env reset: angle, distance, contact stiffness, "
+            "friction, payload and target force drawn uniformly (RANDOMIZED_RANGES); "
+            "split='train'/'test' draw from disjoint streams. For learning.",
+            randomized=True,
+        ),
     ]
     return {t.name: t for t in tasks}
 
@@ -109,6 +185,25 @@ def _build() -> dict[str, Task]:
 _TASKS = _build()
 #: The names of the tasks, in order.
 TASKS: tuple[str, ...] = tuple(_TASKS)
+
+
+def task_objective(
+    task: Task, gains: np.ndarray, *, threads: int | None = None, seed: int | None = None
+) -> np.ndarray:
+    """f_obj of a batch of gains (N, 3) as the task scores them.
+
+    A noise-free task: one ``evaluate``. A noisy one: the mean over ``task.noise_seeds``. A
+    randomized one: its nominal scenario, or the wall of ``seed`` when given.
+    """
+    from envs.batch import evaluate  # envs.batch imports the scenario machinery; keep lazy
+
+    scenario = task.scenario if seed is None else task.scenario_for(seed)
+    seeds = task.noise_seeds or (None,)
+    runs = [
+        evaluate(gains, scenario, feedforward=task.feedforward, threads=threads, seed=s)
+        for s in seeds
+    ]
+    return np.mean(runs, axis=0)
 
 
 def get_task(name: str) -> Task:

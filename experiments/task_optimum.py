@@ -1,0 +1,84 @@
+"""The done-when check of a task: Bees from the paper's initial gains, then the optimum's numbers.
+
+    python -m experiments.task_optimum --task wide [--evals 3000] [--seed 0] [--out DIR]
+
+Runs ``bees.minimize`` (Table 1's colony) over the task's box from ``Task.x0`` with at most
+``--evals`` evaluations of the task's f_obj (``envs.tasks.task_objective``), then reports for the
+optimum: each gain's distance from its bounds as a fraction of the range, the largest path error
+on the contact window, Fn's band on B -> C from 7.5 s, and f_obj at dt / 2. Writes
+``optimum_<task>.json`` into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import bees
+from controllers.paper import TABLE1
+from envs import TASKS, evaluate, get_task
+from envs.tasks import task_objective
+
+
+def check_optimum(task_name: str, gains: np.ndarray, threads: int | None = None) -> dict:
+    """The done-when numbers of ``gains`` in the task (at its first noise seed)."""
+    task = get_task(task_name)
+    seed = task.noise_seeds[0] if task.noise_seeds else None
+    g = np.asarray(gains, float)[None]
+    f, (record,) = evaluate(
+        g, task.scenario, feedforward=task.feedforward, threads=threads, records=1, seed=seed
+    )
+    half = task.scenario.replace(timestep=task.scenario.timestep / 2)
+    f_half = float(evaluate(g, half, feedforward=task.feedforward, threads=threads, seed=seed)[0])
+    margins = [
+        min(x - lo, hi - x) / (hi - lo) for x, (lo, hi) in zip(g[0], task.bounds, strict=True)
+    ]
+    band = record.force_band()
+    return {
+        "task": task_name,
+        "gains": g[0].tolist(),
+        "f_obj": float(f[0]),
+        "bound_margin": dict(zip("kbi", margins, strict=True)),
+        "max_path_error_m": record.max_position_error(),
+        "force_band_N": list(band),
+        "f_obj_half_dt": f_half,
+        "dt_change": abs(f_half - float(f[0])) / float(f[0]),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--task", choices=TASKS, required=True)
+    parser.add_argument("--evals", type=int, default=3000, help="evaluation budget (3000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the Bees Algorithm")
+    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--out", type=Path, default=Path("results/tasks"))
+    args = parser.parse_args(argv)
+    if args.evals < 1:
+        parser.error("--evals must be >= 1")
+    task = get_task(args.task)
+    start = time.perf_counter()
+    result = bees.minimize(
+        lambda x: task_objective(task, x, threads=args.threads),
+        task.bounds,
+        x0=task.x0.as_array(),
+        vectorized=True,
+        max_evals=args.evals,
+        seed=args.seed,
+        **TABLE1,
+    )
+    out = check_optimum(args.task, result.x, args.threads)
+    out.update(evaluations=int(result.nfev), seconds=time.perf_counter() - start)
+    out["command"] = f"python -m experiments.task_optimum --task {args.task} --evals {args.evals}"
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"optimum_{args.task}.json").write_text(json.dumps(out, indent=2) + "\n")
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
