@@ -98,6 +98,7 @@ def make_spec(
     if s.payload > 0:  # a point mass at the tip, not compensated by gravcomp
         load = spec.body("link2").add_body(name=PAYLOAD_BODY, pos=[l2, 0.0, 0.0])
         load.mass = s.payload
+        load.ipos = [0.0, 0.0, 0.0]  # the mass at the body origin, the tip (not at pos again)
         load.inertia = [1e-9, 1e-9, 1e-9]
         load.explicitinertial = True
     for name in MOTORS:
