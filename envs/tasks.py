@@ -1,0 +1,218 @@
+"""Named tasks: a scenario, the gain box an optimizer searches, and how f_obj is scored.
+
+``paper`` is the paper's benchmark as printed (its box and Eq. 12). ``wide`` keeps the paper's
+scenario but searches a box of physically typical Cartesian impedance, with the position weight
+chosen so that the optimum tracks the path (the evidence is in ``docs/landscape.md``).
+
+    import envs
+    task = envs.get_task("wide")
+    f = envs.evaluate(gains, task.scenario, feedforward=task.feedforward)
+
+Sources of the ``wide`` box:
+
+- k in [10, 3000] N/m: libfranka ``Robot::setCartesianImpedance`` accepts translational
+  stiffness in [10, 3000] N/m (Franka Emika Panda; KUKA LBR iiwa's Cartesian impedance mode
+  allows 0-5000 N/m, robosuite's OSC ``kp_limits`` are (0, 300));
+- b in [0, 200] N s/m: critical damping 2 sqrt(k m) at k = 3000 N/m for the arm's Cartesian
+  inertia on the path (1.6-7.8 kg, measured from MuJoCo's mass matrix; 2 sqrt(3000 * 3.3) = 199),
+  the rule of Franka's ``cartesian_impedance_example_controller`` (damping = 2 sqrt(stiffness));
+- i in [0, 500] N/(m s): the paper's i/k box ratio (5 / 30) at k = 3000 N/m (no arm above
+  documents an integral gain; the optimum has i = 0).
+
+Position weight of ``wide``: 1e4 N^2/m^2 (1 cm of path error costs as much as 1 N of force
+error). At weight 1 the degenerate soft corner wins (k at its bound, the tip centimetres behind
+the path); at 1e4 the optimum is interior in k and b; from 3e5 on, b runs to its upper bound.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controllers.exceptions import InvalidParameterError, UnknownNameError
+from controllers.feedforward import check_feedforward
+from controllers.gains import ImpedanceGains
+from controllers.paper import GAIN_BOUNDS, PAPER_INITIAL
+from envs.scenario import Scenario
+
+Bounds = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
+
+#: The ``wide`` box (sources in the module docstring).
+WIDE_BOUNDS: Bounds = ((10.0, 3000.0), (0.0, 200.0), (0.0, 500.0))
+#: The position weight of ``wide`` [N^2/m^2] (evidence: docs/landscape.md).
+WIDE_POSITION_WEIGHT = 1e4
+#: The real arm of ``realistic`` (each value's source in ``REALISTIC_SOURCES``).
+REALISTIC_ARM: dict[str, object] = {
+    "encoder_counts": 2**20,
+    "velocity_filter_hz": 200.0,
+    "actuation_delay": 0.001,
+    "torque_limit": 87.0,
+    "payload": 0.5,
+    "torque_noise": 0.1,
+    "friction": 0.0,
+}
+REALISTIC_SOURCES: dict[str, str] = {
+    "encoder_counts": "20-bit absolute joint encoders (2^20 counts/rev), the class fitted to "
+    "collaborative-arm joints; 2^17 makes the velocity estimate chatter (docs/landscape.md)",
+    "velocity_filter_hz": "first-order filter on the encoder difference, 200 Hz at a 1 kHz loop",
+    "actuation_delay": "one cycle of a 1 kHz torque loop (Franka's FCI runs at 1 kHz)",
+    "torque_limit": "87 N m, the Franka Panda's limit on joints 1-4 (not reached by the optimum)",
+    "payload": "0.5 kg tool at the tip, absent from the controller's gravity model",
+    "torque_noise": "0.1 N m white noise per 1 kHz command (assumed: motor current ripple)",
+    "friction": "off: any mu >= 0.002 makes MuJoCo's soft contact drop single samples to 0 N at "
+    "every gain of the box (docs/landscape.md), so Fn cannot meet its band",
+}
+#: Noise seeds that score gains on ``realistic``: one common seed (common random numbers), so
+#: the objective is deterministic and every candidate meets the same noise.
+REALISTIC_NOISE_SEEDS: tuple[int, ...] = (0,)
+#: The distribution of ``randomized`` walls: (field, low, high), uniform and independent.
+RANDOMIZED_RANGES: tuple[tuple[str, float, float], ...] = (
+    ("wall_angle_deg", 55.0, 75.0),
+    ("wall_distance", 0.9, 1.1),
+    ("contact_timeconst", 0.005, 0.04),  # solref[0] [s]: stiffer to softer than MuJoCo's 0.02
+    ("friction", 0.0, 0.0),  # see REALISTIC_SOURCES["friction"]
+    ("payload", 0.0, 1.0),
+    ("force", 30.0, 70.0),
+)
+#: Streams of ``scenario_for``: train and test walls never share a stream.
+SPLITS: tuple[str, ...] = ("train", "test")
+
+
+@dataclass(frozen=True)
+class Task:
+    """One benchmark task.
+
+    Attributes:
+        name: its name in ``TASKS``.
+        scenario: the physics and the objective (``Scenario``).
+        bounds: ((lo, hi) of k [N/m], of b [N s/m], of i [N/(m s)]): the search box.
+        description: one paragraph for reports and ``--help``.
+        feedforward: the feedforward mode of the controller (``controllers.FEEDFORWARD_MODES``).
+        x0: the initial gains an optimizer starts from (the paper's initial gains).
+        noise_seeds: seeds whose f_obj are averaged to score gains on a noisy task (empty: the
+            task is noise-free and f_obj is one rollout).
+        randomized: whether env resets draw a new scenario (see ``envs.randomization``).
+    """
+
+    name: str
+    scenario: Scenario
+    bounds: Bounds
+    description: str
+    feedforward: str = "gravity"
+    x0: ImpedanceGains = PAPER_INITIAL
+    noise_seeds: tuple[int, ...] = field(default=())
+    randomized: bool = False
+
+    def __post_init__(self) -> None:
+        check_feedforward(self.feedforward)
+        bounds = tuple((float(lo), float(hi)) for lo, hi in self.bounds)
+        object.__setattr__(self, "bounds", bounds)
+
+    def scenario_for(self, seed: int, split: str = "train") -> Scenario:
+        """The scenario of an episode reset with ``seed`` (``split`` of a randomized task).
+
+        A fixed task returns its scenario. A randomized one draws each field of
+        ``RANDOMIZED_RANGES`` uniformly from a generator seeded by (seed, split), so the same
+        seed gives the same wall, another seed another wall, and train and test streams differ.
+        """
+        if split not in SPLITS:
+            raise UnknownNameError("split", str(split), SPLITS)
+        if not self.randomized:
+            return self.scenario
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InvalidParameterError("seed", seed, "an int >= 0")
+        rng = np.random.default_rng(
+            np.random.SeedSequence(int(seed), spawn_key=(SPLITS.index(split),))
+        )
+        draw = {name: float(rng.uniform(lo, hi)) for name, lo, hi in RANDOMIZED_RANGES}
+        timeconst = draw.pop("contact_timeconst")
+        return self.scenario.replace(solref=(timeconst, self.scenario.solref[1]), **draw)
+
+    @property
+    def lower(self) -> tuple[float, float, float]:
+        """Lower bounds of (k, b, i)."""
+        return tuple(lo for lo, _ in self.bounds)
+
+    @property
+    def upper(self) -> tuple[float, float, float]:
+        """Upper bounds of (k, b, i)."""
+        return tuple(hi for _, hi in self.bounds)
+
+
+def _build() -> dict[str, Task]:
+    paper = Scenario()
+    wide = paper.replace(position_weight=WIDE_POSITION_WEIGHT)
+    realistic = wide.replace(**REALISTIC_ARM)
+    tasks = [
+        Task(
+            "paper",
+            paper,
+            GAIN_BOUNDS,
+            "The paper's benchmark as printed: its scenario, its box k in [0, 30] N/m, "
+            "b, i in [0, 5] and Eq. 12 with metres and newtons added as they are.",
+        ),
+        Task(
+            "wide",
+            wide,
+            WIDE_BOUNDS,
+            "The paper's scenario in a box of physically typical Cartesian impedance "
+            "(k in [10, 3000] N/m as a Franka Panda accepts, b up to critical damping), "
+            "position term weighted 1e4 (1 cm of path error ~ 1 N of force error).",
+        ),
+        Task(
+            "realistic",
+            realistic,
+            WIDE_BOUNDS,
+            "wide on a real arm: 20-bit encoders with a filtered finite-difference velocity, "
+            "1 ms actuation delay, 87 N m torque limits, a 0.5 kg payload the gravity model "
+            "does not know and 0.1 N m torque noise (seeded; f_obj at seed 0).",
+            noise_seeds=REALISTIC_NOISE_SEEDS,
+        ),
+        Task(
+            "randomized",
+            wide,
+            WIDE_BOUNDS,
+            "wide with a new wall at every env reset: angle, distance, contact stiffness, "
+            "friction, payload and target force drawn uniformly (RANDOMIZED_RANGES); "
+            "split='train'/'test' draw from disjoint streams. For learning.",
+            randomized=True,
+        ),
+    ]
+    return {t.name: t for t in tasks}
+
+
+_TASKS = _build()
+#: The names of the tasks, in order.
+TASKS: tuple[str, ...] = tuple(_TASKS)
+
+
+def task_objective(
+    task: Task, gains: np.ndarray, *, threads: int | None = None, seed: int | None = None
+) -> np.ndarray:
+    """f_obj of a batch of gains (N, 3) as the task scores them.
+
+    A noise-free task: one ``evaluate``. A noisy one: the mean over ``task.noise_seeds``. A
+    randomized one: its nominal scenario, or the wall of ``seed`` when given.
+    """
+    from envs.batch import evaluate  # envs.batch imports the scenario machinery; keep lazy
+
+    scenario = task.scenario if seed is None else task.scenario_for(seed)
+    seeds = task.noise_seeds or (None,)
+    runs = [
+        evaluate(gains, scenario, feedforward=task.feedforward, threads=threads, seed=s)
+        for s in seeds
+    ]
+    return np.mean(runs, axis=0)
+
+
+def get_task(name: str) -> Task:
+    """The task called ``name``.
+
+    Raises:
+        UnknownNameError: naming the known tasks.
+    """
+    try:
+        return _TASKS[name]
+    except (KeyError, TypeError):
+        raise UnknownNameError("task", str(name), TASKS) from None
