@@ -1,16 +1,18 @@
 """Reproduce Erdemir & Kalyoncu's optimal impedance control study in MuJoCo, end to end.
 
-    python -m experiments.reproduce_paper [--quick] [--evals N] [--seed S] [--threads T]
-        [--out DIR] [--feedforward MODE] [--ablation-evals N] [--no-video] [--resume]
-        [--stop-after CYCLES]
+    python -m experiments.reproduce_paper [--task NAME] [--quick] [--evals N] [--seed S]
+        [--threads T] [--out DIR] [--feedforward MODE] [--ablation-evals N] [--wide-evals N]
+        [--no-video] [--resume] [--stop-after CYCLES]
 
-1. Baseline: one rollout at the paper's initial gains (25, 3, 0).
-2. The Bees Algorithm (Table 1) over batched rollouts from those gains, with the paper's
-   budget of 18243 evaluations; every cycle is appended to ``DIR/checkpoint.jsonl``.
-3. The best gains rolled out again through the reference controller (same f_obj), and the
+1. Baseline: one rollout of the task (default ``paper``) at the paper's initial gains (25, 3, 0).
+2. The Bees Algorithm (Table 1) over batched rollouts from those gains in the task's box, with
+   the paper's budget of 18243 evaluations; every cycle is appended to ``DIR/checkpoint.jsonl``.
+3. The best gains rolled out again through the Python controller (same f_obj), and the
    paper's own optimum evaluated in our scenario.
 4. An ablation over the feedforward modes (initial gains and a short optimisation each).
-5. ``results.json``, ``report.md``, Fig. 5-9 as PNG and ``best.mp4`` in DIR.
+5. The ``wide`` task's optimum (3000 evaluations), set beside the paper's claim of precise
+   force and position tracking.
+6. ``results.json``, ``report.md``, Fig. 5-9 as PNG and ``best.mp4`` in DIR.
 
 Ctrl-C (or --stop-after) writes partial results and a report marked partial; --resume goes
 on from the checkpoint and ends with exactly the result of an uninterrupted run.
@@ -19,6 +21,7 @@ on from the checkpoint and ends with exactly the result of an uninterrupted run.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import platform
 import sys
@@ -32,8 +35,8 @@ from tqdm import tqdm
 
 import bees
 from controllers import FEEDFORWARD_MODES, ImpedanceGains, paper
-from controllers.paper import GAIN_BOUNDS, PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
-from envs import Scenario, Trajectory, integrand, simulate
+from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
+from envs import TASKS, Scenario, Task, Trajectory, get_task, integrand, simulate
 from envs.scenario import PHASES
 from experiments import figures, report
 from experiments.io import Checkpoint, write_json
@@ -47,7 +50,9 @@ PAPER = {
     "evaluations": paper.EVALUATIONS,
     "force_band_N": list(paper.FORCE_BAND),
 }
-QUICK = {"evals": 330, "ablation_evals": 42}
+QUICK = {"evals": 330, "ablation_evals": 42, "wide_evals": 102}
+#: The `wide` comparison: the budget at which the tasks' done-when check is stated.
+DEFAULT_WIDE_EVALS = 3000
 DEFAULT_ABLATION_EVALS = 106  # the initial population and 3 cycles
 
 
@@ -65,16 +70,23 @@ class Settings:
     resume: bool
     stop_after: int | None
     quick: bool
+    task: str
+    wide_evals: int
 
     def header(self) -> dict:
         """What a checkpoint must agree on to be resumed."""
         return {
+            "task": self.task,
             "evals": self.evals,
             "seed": self.seed,
             "feedforward": self.feedforward,
             "bees": TABLE1,
-            "bounds": [list(b) for b in GAIN_BOUNDS],
+            "bounds": [list(b) for b in get_task(self.task).bounds],
         }
+
+    def make_task(self) -> Task:
+        """The task this run tunes, with the feedforward of ``--feedforward``."""
+        return dataclasses.replace(get_task(self.task), feedforward=self.feedforward)
 
 
 def parse_args(argv: list[str] | None) -> Settings:
@@ -89,6 +101,12 @@ def parse_args(argv: list[str] | None) -> Settings:
         action="store_true",
         help=f"smoke test: {QUICK['evals']} evaluations, a {QUICK['ablation_evals']}-"
         "evaluation ablation, a small video (under a minute)",
+    )
+    p.add_argument(
+        "--task",
+        default="paper",
+        help=f"the task to tune, one of {', '.join(TASKS)} (default paper: the paper's box and "
+        "Eq. 12 as printed)",
     )
     p.add_argument(
         "--evals",
@@ -109,9 +127,18 @@ def parse_args(argv: list[str] | None) -> Settings:
         "--out", type=Path, default=Path("results"), help="output folder (default results/)"
     )
     p.add_argument(
+        "--wide-evals",
+        type=int,
+        default=None,
+        help=f"evaluations of the `wide` task's optimum reported beside the paper's claims "
+        f"(default {DEFAULT_WIDE_EVALS}, {QUICK['wide_evals']} with --quick; 0 skips it; "
+        "ignored with --task wide)",
+    )
+    p.add_argument(
         "--feedforward",
-        default="gravity",
-        help=f"feedforward torque mode, one of {', '.join(FEEDFORWARD_MODES)} (default gravity)",
+        default=None,
+        help=f"feedforward torque mode, one of {', '.join(FEEDFORWARD_MODES)} (default: the "
+        "task's, gravity)",
     )
     p.add_argument("--no-video", action="store_true", help="skip rendering best.mp4")
     p.add_argument(
@@ -137,16 +164,26 @@ def parse_args(argv: list[str] | None) -> Settings:
     )
     if evals < TABLE1["n"]:
         p.error(f"--evals {evals} is invalid: at least {TABLE1['n']} (one initial population)")
+    wide = (
+        a.wide_evals
+        if a.wide_evals is not None
+        else QUICK["wide_evals"]
+        if a.quick
+        else DEFAULT_WIDE_EVALS
+    )
+    if a.task not in TASKS:
+        p.error(f"--task {a.task!r} is invalid: one of {', '.join(TASKS)}")
+    if wide != 0 and wide < TABLE1["n"]:
+        p.error(f"--wide-evals {wide} is invalid: 0 or at least {TABLE1['n']}")
+    feedforward = a.feedforward or get_task(a.task).feedforward
     if ablation != 0 and ablation < TABLE1["n"]:
         p.error(f"--ablation-evals {ablation} is invalid: 0 or at least {TABLE1['n']}")
     if a.threads is not None and a.threads < 1:
         p.error(f"--threads {a.threads} is invalid: at least 1")
     if a.seed < 0:
         p.error(f"--seed {a.seed} is invalid: an integer >= 0")
-    if a.feedforward not in FEEDFORWARD_MODES:
-        p.error(
-            f"--feedforward {a.feedforward!r} is invalid: one of {', '.join(FEEDFORWARD_MODES)}"
-        )
+    if feedforward not in FEEDFORWARD_MODES:
+        p.error(f"--feedforward {feedforward!r} is invalid: one of {', '.join(FEEDFORWARD_MODES)}")
     if a.stop_after is not None and a.stop_after < 0:
         p.error(f"--stop-after {a.stop_after} is invalid: cycles >= 0")
     if a.out.exists() and not a.out.is_dir():
@@ -159,11 +196,13 @@ def parse_args(argv: list[str] | None) -> Settings:
         a.seed,
         a.threads,
         a.out,
-        a.feedforward,
+        feedforward,
         not a.no_video,
         a.resume,
         a.stop_after,
         a.quick,
+        a.task,
+        0 if a.task == "wide" else wide,
     )
 
 
@@ -171,9 +210,7 @@ class _Stop(Exception):
     """Raised from the callback to stop after --stop-after cycles."""
 
 
-def optimise(
-    settings: Settings, scenario: Scenario
-) -> tuple[bees.BeesResult | None, dict | None, bool]:
+def optimise(settings: Settings, task: Task) -> tuple[bees.BeesResult | None, dict | None, bool]:
     """Runs (or resumes) the Bees Algorithm; returns the result, the last state and whether it
     was cut short (Ctrl-C or --stop-after)."""
     ckpt = Checkpoint(settings.out / "checkpoint.jsonl")
@@ -221,9 +258,8 @@ def optimise(
 
     try:
         res = tune_gains(
-            scenario,
+            task,
             settings.evals,
-            feedforward=settings.feedforward,
             seed=settings.seed,
             threads=settings.threads,
             callback=callback,
@@ -244,12 +280,13 @@ def _num(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def ablation(settings: Settings, scenario: Scenario) -> list[dict]:
+def ablation(settings: Settings, task: Task) -> list[dict]:
     """f_obj at the initial gains and after a short optimisation, for each feedforward mode."""
     rows = []
     for mode in FEEDFORWARD_MODES:
         t0 = time.perf_counter()
-        initial = simulate(PAPER_INITIAL, scenario, feedforward=mode)
+        mode_task = dataclasses.replace(task, feedforward=mode)
+        initial = _rollout(mode_task, task.x0)
         row = {
             "feedforward": mode,
             "initial_f_obj": _num(initial.f_obj),
@@ -259,13 +296,9 @@ def ablation(settings: Settings, scenario: Scenario) -> list[dict]:
         }
         if settings.ablation_evals:
             res = tune_gains(
-                scenario,
-                settings.ablation_evals,
-                feedforward=mode,
-                seed=settings.seed,
-                threads=settings.threads,
+                mode_task, settings.ablation_evals, seed=settings.seed, threads=settings.threads
             )
-            best = simulate(res.x, scenario, feedforward=mode)
+            best = _rollout(mode_task, res.x)
             row.update(
                 best=_gains_dict(res.x, res.fun),
                 best_force_band_N=_band(best),
@@ -279,6 +312,32 @@ def ablation(settings: Settings, scenario: Scenario) -> list[dict]:
             flush=True,
         )
     return rows
+
+
+def _rollout(task: Task, gains: ImpedanceGains | np.ndarray) -> Trajectory:
+    """One rollout through the Python controller as the task scores it (first noise seed)."""
+    seed = task.noise_seeds[0] if task.noise_seeds else None
+    return simulate(gains, task.scenario, feedforward=task.feedforward, seed=seed)
+
+
+def wide_optimum(settings: Settings) -> dict | None:
+    """The `wide` task's optimum and its tracking, for the report's comparison with the paper's
+    claims of precise force and position (None when ``--wide-evals 0``)."""
+    if not settings.wide_evals:
+        return None
+    task = get_task("wide")
+    res = tune_gains(task, settings.wide_evals, seed=settings.seed, threads=settings.threads)
+    tr = _rollout(task, res.x)
+    print(f"wide task: best {np.round(res.x, 4).tolist()}, f_obj {res.fun:.6g}", flush=True)
+    return {
+        "bounds": [list(b) for b in task.bounds],
+        "position_weight": task.scenario.position_weight,
+        "evaluations": int(res.nfev),
+        "best": _gains_dict(res.x, res.fun),
+        "max_position_error_m": tr.max_position_error(),
+        "force_band_N": _band(tr),
+        "best_distance_to_c_m": float(np.linalg.norm(tr.x[-1] - task.scenario.point_c)),
+    }
 
 
 def _error_by_phase(tr: Trajectory) -> dict[str, float]:
@@ -299,12 +358,16 @@ def main(argv: list[str] | None = None) -> int:
     settings = parse_args(argv)
     t_start = time.perf_counter()
     settings.out.mkdir(parents=True, exist_ok=True)
-    scenario = Scenario()
-    mode = settings.feedforward
+    task = settings.make_task()
+    scenario, mode = task.scenario, task.feedforward
 
-    initial = simulate(PAPER_INITIAL, scenario, feedforward=mode)
-    print(f"baseline (25, 3, 0), {mode} feedforward: f_obj = {initial.f_obj:.6g}", flush=True)
-    res, state, partial = optimise(settings, scenario)
+    initial = _rollout(task, task.x0)
+    print(
+        f"task {task.name}, baseline {tuple(task.x0.as_array())}, {mode} feedforward: "
+        f"f_obj = {initial.f_obj:.6g}",
+        flush=True,
+    )
+    res, state, partial = optimise(settings, task)
     if partial:
         if state is None:
             print("interrupted before the first cycle finished; nothing to report", flush=True)
@@ -315,8 +378,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         best_x, best_f, history, nfev, nit = res.x, res.fun, res.history, res.nfev, res.nit
 
-    best = simulate(best_x, scenario, feedforward=mode)
-    paper_opt = simulate(PAPER_OPTIMUM, scenario, feedforward=mode)
+    best = _rollout(task, best_x)
+    paper_opt = _rollout(task, PAPER_OPTIMUM)
     check = abs(best.f_obj - best_f) / max(abs(best_f), 1e-300)
     print(
         f"best {np.round(best_x, 5).tolist()}: f_obj {best_f:.6g} (batched), "
@@ -324,7 +387,8 @@ def main(argv: list[str] | None = None) -> int:
         flush=True,
     )
 
-    rows = [] if partial else ablation(settings, scenario)
+    rows = [] if partial else ablation(settings, task)
+    wide = None if partial else wide_optimum(settings)
     figs = figures.all_figures(
         settings.out, history, initial, best, (PAPER["initial"]["f_obj"], PAPER["best"]["f_obj"])
     )
@@ -334,7 +398,8 @@ def main(argv: list[str] | None = None) -> int:
 
     results = {
         "partial": partial,
-        "initial": _gains_dict(PAPER_INITIAL.as_array(), initial.f_obj),
+        "task": task.name,
+        "initial": _gains_dict(task.x0.as_array(), initial.f_obj),
         "best": _gains_dict(best_x, best_f),
         "reduction": _num(1.0 - best_f / initial.f_obj),
         "evaluations": nfev,
@@ -363,6 +428,7 @@ def main(argv: list[str] | None = None) -> int:
         "initial_force_band_N": _band(initial),
         "initial_max_position_error_m": initial.max_position_error(),
         "ablation": rows,
+        "wide": wide,
         "wall_time_s": time.perf_counter() - t_start,
         "scenario": scenario.to_dict(),
         "settings": {
@@ -372,7 +438,8 @@ def main(argv: list[str] | None = None) -> int:
             "quick": settings.quick,
             "bees": TABLE1
             | {"shrink": bees.DEFAULT_SHRINK, "stlim": bees.DEFAULT_STLIM, "ngh_mode": "relative"},
-            "bounds": [list(b) for b in GAIN_BOUNDS],
+            "bounds": [list(b) for b in task.bounds],
+            "wide_evals": settings.wide_evals,
         },
         "versions": {
             "mujoco": mujoco.__version__,

@@ -13,13 +13,14 @@ gains evaluated under the same weight.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
 import numpy as np
 
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
-from envs import Scenario, simulate
+from envs import Scenario, get_task, simulate
 from experiments.io import write_atomic
 from experiments.tuning import tune_gains
 
@@ -58,7 +59,8 @@ def main(argv: list[str] | None = None) -> None:
     ]
     for w in args.weights:
         scenario = Scenario(position_weight=w)
-        res = tune_gains(scenario, args.evals, seed=args.seed, threads=args.threads)
+        task = dataclasses.replace(get_task("paper"), scenario=scenario)
+        res = tune_gains(task, args.evals, seed=args.seed, threads=args.threads)
         best = simulate(res.x, scenario)
         f0 = simulate(PAPER_INITIAL, scenario).f_obj
         fp = simulate(PAPER_OPTIMUM, scenario).f_obj

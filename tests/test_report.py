@@ -83,3 +83,12 @@ def test_no_canned_conclusion_left(quick, tmp_path):
     other = copy.deepcopy(quick[1])
     other["paper"]["initial"]["f_obj"] = 12.5  # the paper's numbers come from results.json too
     assert "from 12.500" in _write(tmp_path, other) and "from 12.500" not in text
+
+
+def test_the_wide_comparison_is_the_run_s(quick, tmp_path):
+    _, r = quick
+    wide = r["wide"]
+    text = _write(tmp_path, r)
+    assert f"{wide['evaluations']} evaluations) finds ({wide['best']['k']:.4g}," in text
+    assert f"largest path error {wide['max_position_error_m'] * 1e3:.2f} mm" in text
+    assert "the `wide` task" not in _write(tmp_path, {**r, "wide": None})

@@ -76,7 +76,17 @@ def test_checkpoint_has_a_line_per_cycle(quick):
 
 
 def test_resume_gives_exactly_the_uninterrupted_result(tmp_path):
-    common = ["--evals", "138", "--ablation-evals", "0", "--no-video", "--seed", "3"]
+    common = [
+        "--evals",
+        "138",
+        "--ablation-evals",
+        "0",
+        "--wide-evals",
+        "0",
+        "--no-video",
+        "--seed",
+        "3",
+    ]
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert reproduce_paper.main([*common, "--out", str(whole)]) == 0
     assert reproduce_paper.main([*common, "--out", str(cut), "--stop-after", "2"]) == 130
@@ -92,7 +102,17 @@ def test_resume_gives_exactly_the_uninterrupted_result(tmp_path):
 
 def test_resume_refuses_other_settings(tmp_path):
     out = tmp_path / "r"
-    args = ["--evals", "42", "--ablation-evals", "0", "--no-video", "--out", str(out)]
+    args = [
+        "--evals",
+        "42",
+        "--ablation-evals",
+        "0",
+        "--wide-evals",
+        "0",
+        "--no-video",
+        "--out",
+        str(out),
+    ]
     assert reproduce_paper.main(args) == 0
     with pytest.raises(SystemExit, match="checkpoint was made with"):
         reproduce_paper.main([*args[:-2], "--seed", "9", "--out", str(out), "--resume"])
@@ -108,6 +128,8 @@ def test_resume_refuses_other_settings(tmp_path):
         (["--ablation-evals", "5"], "--ablation-evals"),
         (["--resume", "--out", "/nonexistent/nowhere"], "--resume"),
         (["--evals", "many"], "--evals"),
+        (["--task", "nowhere"], "paper, wide, realistic"),
+        (["--wide-evals", "4"], "--wide-evals"),
     ],
 )
 def test_bad_flags_exit_non_zero_with_a_message(flags, message):
@@ -140,6 +162,8 @@ def test_help_explains_every_flag():
         "--resume",
         "--stop-after",
         "--ablation-evals",
+        "--task",
+        "--wide-evals",
     ):
         assert flag in proc.stdout
 
