@@ -122,6 +122,8 @@ class MujocoSoftWall:
 Wall = KelvinVoigtWall | MujocoSoftWall
 #: Offset of the mode-switch event [m or N]: far below anything the objective can see.
 HYSTERESIS = 1e-12
+#: How far outside the wall a pressing tip may go before MuJoCo's soft wall lets go [m].
+EXIT_MARGIN = 1e-7
 
 
 @dataclass(frozen=True, eq=False)
@@ -259,6 +261,11 @@ class _ClosedLoop:
         self.face = s.wall_distance - s.tip_radius
         self.pressing = False
         self.nfev = 0
+        # MuJoCo's law pushes with a finite force at p = 0+ (its -a0 term) and none at 0-, so a
+        # tip resting on the surface would switch modes without end (a Filippov sliding mode);
+        # leaving only at p < -EXIT_MARGIN settles it on a continuous law (the wall pulls never:
+        # the clip at 0 stays). The Kelvin-Voigt law is continuous at rest, so it needs none.
+        self.exit_margin = EXIT_MARGIN if isinstance(wall, MujocoSoftWall) else 0.0
 
     def _terms(self, t: float, y: np.ndarray) -> dict:
         """Everything at (t, y) but the contact force, in floats."""
@@ -338,9 +345,11 @@ class _ClosedLoop:
         return np.array([y[2], y[3], qdd[0], qdd[1], e0, e1, cost])
 
     def switch(self, t: float, y: np.ndarray) -> float:
-        """Zero where the contact mode changes: min(p, unclipped force)."""
+        """Zero where the contact mode changes: min(p, unclipped force), p shifted by the exit
+        margin while pressing."""
         tr = self._terms(t, y)
-        return min(tr["p"], self.law(tr)) if tr["p"] > 0 else tr["p"]
+        p = tr["p"] + (self.exit_margin if self.pressing else 0.0)
+        return min(p, self.law(tr)) if p > 0 else p
 
 
 def twin_simulate(
@@ -515,4 +524,34 @@ def mujoco_equivalent_kc(scenario: Scenario, force: float | None = None) -> dict
         "C": wall.b / r_reg,
         "K_mass_normalised": m_eff * wall.k * d,
         "C_mass_normalised": m_eff * wall.b,
+    }
+
+
+def compare_with_mujoco(
+    gains: ImpedanceGains | tuple[float, float, float] | np.ndarray,
+    scenario: Scenario | None = None,
+    *,
+    feedforward: str = "gravity",
+) -> dict[str, float | None]:
+    """The twin with MuJoCo's soft wall against ``envs.simulate``: f_obj, t1 and the gaps.
+
+    Returns f_obj of both, their relative gap, both t1, the largest tip-position gap [m] and the
+    largest normal-force gap [N] over the episode, and the largest force gap on the slide
+    (from the end of the ramp + 0.5 s, where both should press steadily).
+    """
+    from envs.rollout import simulate
+
+    s = scenario or Scenario()
+    twin = twin_simulate(gains, s, feedforward=feedforward)
+    ref = simulate(gains, s, feedforward=feedforward)
+    slide = twin.t >= s.t_slide_start + 0.5
+    return {
+        "f_twin": twin.f_obj,
+        "f_mujoco": ref.f_obj,
+        "f_rel_gap": abs(twin.f_obj - ref.f_obj) / ref.f_obj,
+        "t1_twin": twin.t1,
+        "t1_mujoco": ref.t1,
+        "max_dx": float(np.max(np.linalg.norm(twin.x - ref.x, axis=1))),
+        "max_dfn": float(np.max(np.abs(twin.fn - ref.fn))),
+        "max_dfn_slide": float(np.max(np.abs(twin.fn[slide] - ref.fn[slide]))),
     }

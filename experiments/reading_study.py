@@ -1,0 +1,680 @@
+"""Can any reading of the paper reproduce its Table 2? The readings it leaves open, swept.
+
+The paper's signature is the ratio f_obj(optimum) / f_obj(initial) = 4.772 / 11.096 = 0.43 of
+Table 2. For each reading this reports f_obj at the paper's initial gains and at its optimum,
+their ratio, and (for the one-axis readings) where that reading's own optimum lies after a short
+Bees run over the paper's box from (25, 3, 0). Readings:
+
+- the A/B/C geometry (``b_below``, ``c_above``, ``approach``, ``wall_distance``);
+- MuJoCo's contact (``solref``, ``solimp``);
+- the feedforward mode (``gravity``, ``bias``, ``computed_torque``, ``desired``);
+- t1: detected first contact (ours) or the scheduled 5 s of the paper's text;
+- the force target in Eq. 12: our quintic ramp, or a flat 50 N from t1 (Eq. 12 as printed);
+- the physics timestep and integrator; the units of Eq. 12 (position in m or mm);
+- jointly: geometry x contact time constant x t1 x force target (ratio only);
+- the analytic twin (``experiments.analytic_twin``) with a Kelvin-Voigt wall of stiffness K and
+  damping C, Eq. 12 sampled every 1 ms (as MuJoCo's) and integrated exactly.
+
+t1 and the force target are recomputed here from the recorded trajectories (``evaluate(...,
+records=N)``) with ``envs.objective.integrand``; nothing in ``envs`` is changed.
+
+    python -m experiments.reading_study [--out DIR] [--quick] [--bees-evals N] [--fresh]
+
+Each finished reading is one JSON line in ``DIR/readings.jsonl``; a rerun skips those already
+there (same settings), so a killed run resumes. The Markdown (``DIR/../reading_study.md`` by
+default ``docs/reading_study.md``) and the figure are written from that file alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+import bees
+from controllers.exceptions import InvalidParameterError
+from controllers.paper import (
+    F_OBJ_INITIAL,
+    F_OBJ_OPTIMUM,
+    GAIN_BOUNDS,
+    PAPER_INITIAL,
+    PAPER_OPTIMUM,
+    TABLE1,
+)
+from envs import Scenario, evaluate
+from envs.objective import integrand
+from experiments.io import write_atomic
+
+PAPER_RATIO = F_OBJ_OPTIMUM / F_OBJ_INITIAL
+T1_MODES: tuple[str, ...] = ("detected", "scheduled")
+TARGET_MODES: tuple[str, ...] = ("ramp", "flat")
+DEFAULT_OUT = Path("docs/reading_study")
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One way of reading the paper.
+
+    Attributes:
+        name: unique label (the checkpoint key).
+        axis: which open question it belongs to (the table it goes in).
+        changes: ``Scenario`` fields changed from our defaults.
+        feedforward: ``evaluate``'s feedforward mode.
+        t1: "detected" (first sample in contact) or "scheduled" (t_contact = 5 s).
+        target: "ramp" (F_d follows the quintic ramp) or "flat" (50 N from t1).
+        wall: None for MuJoCo; (K [N/m], C [N s/m]) of the analytic twin's Kelvin-Voigt wall,
+            or "mujoco" for the twin with MuJoCo's soft contact written out.
+        bees: whether to run a short Bees search for this reading's own optimum.
+    """
+
+    name: str
+    axis: str
+    changes: dict = field(default_factory=dict)
+    feedforward: str = "gravity"
+    t1: str = "detected"
+    target: str = "ramp"
+    wall: tuple[float, float] | str | None = None
+    bees: bool = True
+
+    def scenario(self) -> Scenario:
+        return Scenario(**self.changes)
+
+
+# -- the readings ---------------------------------------------------------------------------
+
+
+def one_axis_readings(quick: bool = False) -> list[Reading]:
+    """Each open question moved alone from our defaults (with a Bees run each)."""
+    r = [Reading("ours (defaults)", "baseline")]
+    geometry = {
+        "b_below": (-0.2, 0.0, 0.4),
+        "c_above": (0.2, 1.0),
+        "approach": (0.2, 0.8),
+        "wall_distance": (0.8, 1.2),
+    }
+    contact = {
+        "solref timeconst 0.005": {"solref": (0.005, 1.0)},
+        "solref timeconst 0.1": {"solref": (0.1, 1.0)},
+        "solref dampratio 0.5": {"solref": (0.02, 0.5)},
+        "solref dampratio 2": {"solref": (0.02, 2.0)},
+        "solimp 0.95 0.99 0.001": {"solimp": (0.95, 0.99, 0.001, 0.5, 2.0)},
+        "solimp 0.5 0.9 0.01": {"solimp": (0.5, 0.9, 0.01, 0.5, 2.0)},
+    }
+    physics = {
+        "dt 0.5 ms": {"timestep": 5e-4},
+        "dt 5 ms": {"timestep": 5e-3},
+        "integrator implicitfast": {"integrator": "implicitfast"},
+        "integrator implicit": {"integrator": "implicit"},
+    }
+    if quick:
+        geometry, contact, physics = {"b_below": (0.0,)}, {}, {"dt 5 ms": {"timestep": 5e-3}}
+    for fld, values in geometry.items():
+        r += [Reading(f"{fld} {v:g}", "geometry", {fld: v}) for v in values]
+    r += [Reading(name, "contact", ch) for name, ch in contact.items()]
+    for mode in ("bias", "computed_torque", "desired") if not quick else ("bias",):
+        r.append(Reading(f"feedforward {mode}", "feedforward", feedforward=mode))
+    r += [
+        Reading("t1 scheduled 5 s", "t1 and force target", t1="scheduled"),
+        Reading("force target flat 50 N", "t1 and force target", target="flat"),
+        Reading("t1 scheduled, target flat", "t1 and force target", t1="scheduled", target="flat"),
+    ]
+    r += [Reading(name, "timestep and integrator", ch) for name, ch in physics.items()]
+    if not quick:
+        r.append(Reading("position in mm (weight 1e6)", "units", {"position_weight": 1e6}))
+    return r
+
+
+JOINT_AXES: dict[str, tuple] = {
+    "b_below": (-0.2, 0.0, 0.2, 0.4),
+    "c_above": (0.2, 0.6, 1.0),
+    "approach": (0.2, 0.4, 0.8),
+    "solref timeconst": (0.005, 0.02, 0.1),
+}
+
+
+def joint_readings(quick: bool = False) -> list[Reading]:
+    """Geometry x contact time constant x t1 x force target, ratio only (no Bees)."""
+    axes = {k: v[:2] for k, v in JOINT_AXES.items()} if quick else JOINT_AXES
+    out = []
+    for b, c, a, tc in itertools.product(*axes.values()):
+        changes = {"b_below": b, "c_above": c, "approach": a, "solref": (tc, 1.0)}
+        try:
+            Scenario(**changes)
+        except InvalidParameterError:
+            continue  # e.g. C not above B: not a reading of the figure
+        for t1, target in itertools.product(T1_MODES, TARGET_MODES):
+            out.append(
+                Reading(
+                    f"joint b {b:g} c {c:g} a {a:g} tc {tc:g} t1 {t1} target {target}",
+                    "joint",
+                    changes,
+                    t1=t1,
+                    target=target,
+                    bees=False,
+                )
+            )
+    return out
+
+
+def twin_readings(quick: bool = False) -> list[Reading]:
+    """Kelvin-Voigt walls of the analytic twin: K x damping ratio (with the arm's mass)."""
+    from experiments.analytic_twin import effective_mass, mujoco_equivalent_kc
+
+    m = effective_mass(Scenario())
+    stiff = (1e4, 1e6) if quick else (1e4, 1e5, 1e6, 1e7)
+    zetas = (1.0,) if quick else (0.1, 1.0, 5.0)
+    kc = mujoco_equivalent_kc(Scenario())
+    out = [
+        Reading("twin MuJoCo soft wall (fidelity)", "twin", wall="mujoco", bees=False),
+        Reading(
+            "twin KV static match K = k d / R, C = b / R",
+            "twin",
+            wall=(kc["K"], kc["C"]),
+            bees=False,
+        ),
+        Reading(
+            "twin KV mass-normalised K = m k d, C = m b",
+            "twin",
+            wall=(kc["K_mass_normalised"], kc["C_mass_normalised"]),
+            bees=False,
+        ),
+    ]
+    for k, z in itertools.product(stiff, zetas):
+        c = 2.0 * z * math.sqrt(k * m)
+        out.append(Reading(f"twin K {k:.0e} zeta {z:g}", "twin", wall=(k, c), bees=False))
+    return out
+
+
+#: Gains and timesteps of the twin-vs-MuJoCo fidelity check (the twin with MuJoCo's soft wall).
+FIDELITY_GAINS: dict[str, tuple[float, float, float]] = {
+    "paper initial": tuple(PAPER_INITIAL.as_array()),
+    "paper optimum": tuple(PAPER_OPTIMUM.as_array()),
+    "stiffer (30, 5, 2)": (30.0, 5.0, 2.0),
+}
+FIDELITY_TIMESTEPS: tuple[float, ...] = (1e-3, 2.5e-4)
+
+
+def fidelity_record(label: str, gains: tuple, dt: float) -> dict:
+    """The twin-vs-``simulate`` gaps at one gain set and timestep (a JSON-ready dict)."""
+    from experiments.analytic_twin import compare_with_mujoco
+
+    t0 = time.perf_counter()
+    out = compare_with_mujoco(gains, Scenario(timestep=dt))
+    out.update(name=f"fidelity {label} dt {dt * 1e3:g} ms", axis="fidelity", gains=list(gains))
+    out["timestep"], out["seconds"] = dt, round(time.perf_counter() - t0, 2)
+    return _finite_json(out)
+
+
+# -- evaluating a reading ---------------------------------------------------------------------
+
+
+def reading_objective(
+    x: np.ndarray, fn: np.ndarray, t1: float | None, scenario: Scenario, t1_mode: str, target: str
+) -> float:
+    """Eq. 12 of one recorded trajectory under a reading of t1 and of the force target."""
+    if t1 is None:
+        return math.inf
+    ref, dt = scenario.reference(), scenario.timestep
+    k1 = round(t1 / dt) if t1_mode == "detected" else round(scenario.t_contact / dt)
+    f_d = ref.force[k1:] if target == "ramp" else np.full(ref.n - k1, scenario.force)
+    pos, force = integrand(ref.x[k1:], x[k1:], fn[k1:], f_d)
+    return float(dt * (scenario.position_weight * np.sum(pos) + np.sum(force)))
+
+
+def mujoco_objective(reading: Reading, threads: int | None) -> Callable[[np.ndarray], np.ndarray]:
+    """f_obj of a batch of gains under ``reading``, through ``evaluate``."""
+    scenario = reading.scenario()
+    plain = reading.t1 == "detected" and reading.target == "ramp"
+
+    def fun(gains: np.ndarray) -> np.ndarray:
+        gains = np.atleast_2d(gains)
+        if plain:
+            return evaluate(gains, scenario, feedforward=reading.feedforward, threads=threads)
+        _, records = evaluate(
+            gains, scenario, feedforward=reading.feedforward, threads=threads, records=len(gains)
+        )
+        out = np.full(len(gains), math.inf)
+        rows = {}
+        for j, g in enumerate(gains):
+            rows.setdefault(g.tobytes(), []).append(j)
+        for rec in records:
+            if math.isfinite(rec.f_obj) and not rec.diverged:
+                value = reading_objective(
+                    rec.x, rec.fn, rec.t1, scenario, reading.t1, reading.target
+                )
+                for j in rows[rec.gains.tobytes()]:
+                    out[j] = value
+        return out
+
+    return fun
+
+
+def twin_values(reading: Reading, gains: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sampled (1 ms grid) and exactly integrated f_obj of the twin for each row of gains."""
+    from controllers.exceptions import SimulationDivergedError
+    from experiments.analytic_twin import KelvinVoigtWall, MujocoSoftWall, twin_simulate
+
+    scenario = reading.scenario()
+    if reading.wall == "mujoco":
+        wall = MujocoSoftWall.from_scenario(scenario)
+    else:
+        wall = KelvinVoigtWall(*reading.wall)
+    sampled, exact = [], []
+    for g in gains:
+        try:
+            tr = twin_simulate(g, scenario, wall=wall, feedforward=reading.feedforward)
+            sampled.append(tr.f_obj)
+            exact.append(tr.f_obj_continuous)
+        except SimulationDivergedError:
+            sampled.append(math.inf)
+            exact.append(math.inf)
+    return np.array(sampled), np.array(exact)
+
+
+def run_reading(reading: Reading, bees_evals: int, seed: int, threads: int | None) -> dict:
+    """Everything the study records for one reading (a JSON-ready dict)."""
+    t0 = time.perf_counter()
+    paper = np.array([PAPER_INITIAL.as_array(), PAPER_OPTIMUM.as_array()])
+    out: dict = {"name": reading.name, "axis": reading.axis}
+    if reading.wall is not None:
+        sampled, exact = twin_values(reading, paper)
+        kc = reading.wall if reading.wall != "mujoco" else (None, None)
+        out.update(
+            K=kc[0],
+            C=kc[1],
+            f_initial=float(sampled[0]),
+            f_optimum=float(sampled[1]),
+            f_initial_exact=float(exact[0]),
+            f_optimum_exact=float(exact[1]),
+        )
+    else:
+        fun = mujoco_objective(reading, threads)
+        f = fun(paper)
+        out.update(f_initial=float(f[0]), f_optimum=float(f[1]))
+        if reading.bees and bees_evals > 0:
+            res = bees.minimize(
+                fun,
+                GAIN_BOUNDS,
+                x0=PAPER_INITIAL.as_array(),
+                **TABLE1,
+                max_evals=bees_evals,
+                seed=seed,
+                vectorized=True,
+            )
+            out.update(own_optimum=res.x.tolist(), own_f=float(res.fun), own_nfev=int(res.nfev))
+    out["seconds"] = round(time.perf_counter() - t0, 2)
+    return _finite_json(out)
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)) or a <= 0:
+        return None
+    return b / a
+
+
+def _finite_json(d: dict) -> dict:
+    """inf/NaN as None, so the checkpoint stays standard JSON."""
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+
+
+# -- checkpoint -------------------------------------------------------------------------------
+
+
+def load_done(path: Path, settings: dict) -> dict[str, dict]:
+    """The finished readings of a previous run with the same settings (empty if none)."""
+    if not path.is_file():
+        return {}
+    done, header = {}, None
+    for line in path.read_text().splitlines():
+        try:
+            obj = json.loads(line)
+        except json.JSONDecodeError:
+            break  # a line cut by a kill
+        if header is None:
+            header = obj.get("header")
+            if header != settings:
+                raise ValueError(
+                    f"{path} was written with other settings {header}; pass --fresh to restart"
+                )
+            continue
+        done[obj["name"]] = obj
+    return done
+
+
+def append_line(path: Path, obj: dict) -> None:
+    with open(path, "a") as f:
+        f.write(json.dumps(obj) + "\n")
+        f.flush()
+
+
+def run_study(
+    out: Path, *, quick: bool, bees_evals: int, seed: int, threads: int | None, fresh: bool
+) -> list[dict]:
+    """Runs every reading not yet in ``out/readings.jsonl`` and returns all their records."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "readings.jsonl"
+    settings = {"quick": quick, "bees_evals": bees_evals, "seed": seed}
+    if fresh and path.exists():
+        path.unlink()
+    done = load_done(path, settings)
+    if not path.exists():
+        write_atomic(path, json.dumps({"header": settings}) + "\n")
+    readings = one_axis_readings(quick) + joint_readings(quick) + twin_readings(quick)
+    names = [r.name for r in readings]
+    assert len(set(names)) == len(names), "reading names must be unique"
+    todo = [r for r in readings if r.name not in done]
+    fidelity = [
+        (label, g, dt)
+        for dt in (FIDELITY_TIMESTEPS[:1] if quick else FIDELITY_TIMESTEPS)
+        for label, g in (list(FIDELITY_GAINS.items())[:1] if quick else FIDELITY_GAINS.items())
+    ]
+    fid_names = [f"fidelity {label} dt {dt * 1e3:g} ms" for label, _, dt in fidelity]
+    fid_todo = [f for f, n in zip(fidelity, fid_names, strict=True) if n not in done]
+    with tqdm(total=len(todo) + len(fid_todo), desc="readings", unit="reading") as bar:
+        for reading in todo:
+            record = run_reading(reading, bees_evals, seed, threads)
+            append_line(path, record)
+            done[reading.name] = record
+            bar.update()
+        for label, g, dt in fid_todo:
+            record = fidelity_record(label, g, dt)
+            append_line(path, record)
+            done[record["name"]] = record
+            bar.update()
+    return [done[n] for n in names + fid_names]
+
+
+# -- the report ---------------------------------------------------------------------------------
+
+
+def _fmt(v: float | None, spec: str = ".4g") -> str:
+    return "—" if v is None else format(v, spec)
+
+
+def _table(rows: list[dict], bees_col: bool) -> list[str]:
+    head = "| reading | f(initial) | f(initial) / 11.096 | f(optimum) | ratio |"
+    sep = "|---|---|---|---|---|"
+    if bees_col:
+        head += " own optimum (k, b, i) | its f | its f / f(initial) |"
+        sep += "---|---|---|"
+    lines = [head, sep]
+    for r in rows:
+        ratio = _ratio(r["f_initial"], r["f_optimum"])
+        cells = (
+            f"| {r['name']} | {_fmt(r['f_initial'])} | "
+            f"{_fmt(None if r['f_initial'] is None else r['f_initial'] / F_OBJ_INITIAL, '.3f')}"
+            f" | {_fmt(r['f_optimum'])} | {_fmt(ratio, '.3f')} |"
+        )
+        if bees_col:
+            if "own_optimum" in r:
+                k, b, i = r["own_optimum"]
+                cells += (
+                    f" ({k:.3g}, {b:.3g}, {i:.3g}) | {_fmt(r['own_f'])} | "
+                    f"{_fmt(_ratio(r['f_initial'], r['own_f']), '.3f')} |"
+                )
+            else:
+                cells += " — | — | — |"
+        lines.append(cells)
+    return lines
+
+
+def _twin_table(rows: list[dict]) -> list[str]:
+    lines = [
+        "| wall | K [N/m] | C [N s/m] | f(initial) 1 ms | f(optimum) 1 ms | ratio 1 ms "
+        "| f(initial) exact | f(optimum) exact | ratio exact |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['name']} | {_fmt(r['K'], '.3g')} | {_fmt(r['C'], '.4g')} | "
+            f"{_fmt(r['f_initial'])} | "
+            f"{_fmt(r['f_optimum'])} | {_fmt(_ratio(r['f_initial'], r['f_optimum']), '.3f')} | "
+            f"{_fmt(r['f_initial_exact'])} | {_fmt(r['f_optimum_exact'])} | "
+            f"{_fmt(_ratio(r['f_initial_exact'], r['f_optimum_exact']), '.3f')} |"
+        )
+    return lines
+
+
+def summary(records: list[dict]) -> dict:
+    """Ratio ranges per family, the closest reading to 0.43 and whether any reaches it."""
+    mj = [r for r in records if r["axis"] not in ("twin", "fidelity")]
+    twin = [r for r in records if r["axis"] == "twin"]
+
+    def ratios(rows: list[dict], a: str = "f_initial", b: str = "f_optimum") -> list[tuple]:
+        out = [(_ratio(r[a], r[b]), r["name"]) for r in rows]
+        return sorted((x, n) for x, n in out if x is not None)
+
+    own = [
+        (_ratio(r["f_initial"], r.get("own_f")), r["name"])
+        for r in mj
+        if r.get("own_f") is not None
+    ]
+    own = sorted((x, n) for x, n in own if x is not None)
+    s = {
+        "mujoco": ratios(mj),
+        "twin_sampled": ratios(twin),
+        "twin_exact": ratios(twin, "f_initial_exact", "f_optimum_exact"),
+        "own": own,
+    }
+    s["n_mujoco"], s["n_twin"] = len(mj), len(twin)
+    return s
+
+
+def _range(pairs: list[tuple]) -> str:
+    if not pairs:
+        return "none"
+    return f"{pairs[0][0]:.3f} ({pairs[0][1]}) to {pairs[-1][0]:.3f} ({pairs[-1][1]})"
+
+
+def figure(records: list[dict], path: Path) -> str:
+    """Heat map of the ratio over b_below x solref time constant (the rest at defaults or min)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    joint = [r for r in records if r["axis"] == "joint"]
+    bs = sorted({_parse(r["name"], "b") for r in joint})
+    tcs = sorted({_parse(r["name"], "tc") for r in joint})
+    fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.6), constrained_layout=True)
+    for ax, (title, pick) in zip(
+        axes,
+        (
+            ("c = 0.6, a = 0.4, t1 detected, ramp", _defaults_only),
+            ("minimum over c, a, t1, force target", None),
+        ),
+        strict=True,
+    ):
+        grid = np.full((len(tcs), len(bs)), np.nan)
+        for r in joint:
+            if pick is not None and not pick(r["name"]):
+                continue
+            i, j = tcs.index(_parse(r["name"], "tc")), bs.index(_parse(r["name"], "b"))
+            ratio = _ratio(r["f_initial"], r["f_optimum"])
+            if ratio is not None:
+                grid[i, j] = ratio if np.isnan(grid[i, j]) else min(grid[i, j], ratio)
+        im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto", vmin=0.4, vmax=1.4)
+        for i, j in itertools.product(range(len(tcs)), range(len(bs))):
+            if not np.isnan(grid[i, j]):
+                ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", color="w", size=9)
+        ax.set_xticks(range(len(bs)), [f"{b:g}" for b in bs])
+        ax.set_yticks(range(len(tcs)), [f"{t:g}" for t in tcs])
+        ax.set_xlabel("b_below: B below the foot of the perpendicular [m]")
+        ax.set_ylabel("solref time constant [s]")
+        ax.set_title(title, fontsize=9)
+    fig.colorbar(im, ax=axes, label=f"f(optimum) / f(initial)  (paper: {PAPER_RATIO:.2f})")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path.name
+
+
+def _parse(name: str, key: str) -> float:
+    parts = name.split()
+    return float(parts[parts.index(key) + 1])
+
+
+def _defaults_only(name: str) -> bool:
+    return (
+        _parse(name, "c") == 0.6
+        and _parse(name, "a") == 0.4
+        and "t1 detected" in name
+        and "target ramp" in name
+    )
+
+
+def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_evals: int) -> str:
+    """The published note, generated from the records alone."""
+    s = summary(records)
+    fig = figure(records, out / "ratio.png")
+    by_axis: dict[str, list[dict]] = {}
+    for r in records:
+        by_axis.setdefault(r["axis"], []).append(r)
+    mj_min = s["mujoco"][0] if s["mujoco"] else None
+    reached_mj = bool(mj_min and mj_min[0] <= PAPER_RATIO)
+    tw_s, tw_e = s["twin_sampled"], s["twin_exact"]
+    reached_ts = bool(tw_s and tw_s[0][0] <= PAPER_RATIO)
+    reached_te = bool(tw_e and tw_e[0][0] <= PAPER_RATIO)
+    lines = [
+        "# Reading study: can any reading of the paper reproduce its Table 2?",
+        "",
+        f"Reproduce with `{command}` ({seconds:.0f} s of this run; readings already in "
+        "`docs/reading_study/readings.jsonl` are reused, `--fresh` recomputes all).",
+        "",
+        f"The paper's signature: f(optimum) / f(initial) = {F_OBJ_OPTIMUM:.4g} / "
+        f"{F_OBJ_INITIAL:.5g} = **{PAPER_RATIO:.3f}** at its initial gains "
+        f"({PAPER_INITIAL.k:g}, {PAPER_INITIAL.b:g}, {PAPER_INITIAL.i:g}) and optimum "
+        f"({PAPER_OPTIMUM.k:.4g}, {PAPER_OPTIMUM.b:.4g}, {PAPER_OPTIMUM.i:.3g}). "
+        "A ratio below 1 means the paper's optimum is better than its initial gains under that "
+        "reading. `f(initial) / 11.096` compares the absolute value with Table 2. "
+        f"Own optimum: a Bees run (Table 1's colony, {bees_evals} evaluations, seed 0) over the "
+        "paper's box from (25, 3, 0) under that reading.",
+        "",
+        "## Summary (computed)",
+        "",
+        f"- MuJoCo readings ({s['n_mujoco']}): ratio from {_range(s['mujoco'])}. "
+        f"Reaches {PAPER_RATIO:.2f}: **{'yes' if reached_mj else 'no'}**.",
+        f"- Analytic twin, Kelvin-Voigt walls ({s['n_twin']}), Eq. 12 sampled every 1 ms: "
+        f"ratio from {_range(tw_s)}. Reaches {PAPER_RATIO:.2f}: "
+        f"**{'yes' if reached_ts else 'no'}**.",
+        f"- The same walls, Eq. 12 integrated exactly along the solution: ratio from "
+        f"{_range(tw_e)}. Reaches {PAPER_RATIO:.2f}: **{'yes' if reached_te else 'no'}**.",
+        f"- Own optimum / f(initial) over the Bees readings: {_range(s['own'])}.",
+        "",
+        f"![ratio over b_below and the contact time constant]({out.name}/{fig})",
+        "",
+    ]
+    titles = {
+        "baseline": "Our defaults",
+        "geometry": "Geometry of Fig. 3 (one field at a time)",
+        "contact": "MuJoCo contact",
+        "feedforward": "Feedforward (the state Eq. 6 is evaluated at)",
+        "t1 and force target": "t1 and the force target of Eq. 12",
+        "timestep and integrator": "Timestep and integrator",
+        "units": "Units of Eq. 12",
+    }
+    for axis, title in titles.items():
+        if axis in by_axis:
+            lines += [f"## {title}", "", *_table(by_axis[axis], True), ""]
+    if "joint" in by_axis:
+        joint = sorted(
+            by_axis["joint"], key=lambda r: _ratio(r["f_initial"], r["f_optimum"]) or math.inf
+        )
+        axes = "; ".join(
+            f"{k} in {{{', '.join(f'{v:g}' for v in vals)}}}" for k, vals in JOINT_AXES.items()
+        )
+        lines += [
+            "## Jointly: geometry x contact time constant x t1 x force target",
+            "",
+            f"{len(joint)} readings ({axes}; t1 detected or scheduled; target ramp or flat). "
+            "The ten lowest ratios:",
+            "",
+            *_table(joint[:10], False),
+            "",
+        ]
+    if "twin" in by_axis:
+        lines += [
+            "## Analytic twin: Kelvin-Voigt walls",
+            "",
+            "`experiments.analytic_twin` with fn = max(0, K p + C p') while the tip penetrates "
+            "by p (the arm's own effective mass along the normal; damping ratio zeta = "
+            "C / (2 sqrt(K m))). `1 ms`: Eq. 12 on the 1 ms grid, as MuJoCo's samples are "
+            "scored; `exact`: the same integral integrated along the continuous solution.",
+            "",
+            *_twin_table(by_axis["twin"]),
+            "",
+        ]
+    if "fidelity" in by_axis:
+        lines += [
+            "## Fidelity: the twin with MuJoCo's soft wall against `simulate`",
+            "",
+            "`gravity` feedforward, our default scenario at two timesteps (the twin samples "
+            "its continuous solution on the same grid). Slide: from 0.5 s after the ramp ends.",
+            "",
+            "| gains | dt | f_obj MuJoCo | f_obj twin | gap | t1 MuJoCo / twin [s] "
+            "| max tip gap [mm] | max Fn gap [N] | max Fn gap on the slide [N] |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in by_axis["fidelity"]:
+            lines.append(
+                f"| ({', '.join(f'{g:.4g}' for g in r['gains'])}) | {r['timestep'] * 1e3:g} ms "
+                f"| {r['f_mujoco']:.4f} | {r['f_twin']:.4f} | {r['f_rel_gap'] * 100:.2f} % "
+                f"| {_fmt(r['t1_mujoco'], '.5g')} / {_fmt(r['t1_twin'], '.5g')} "
+                f"| {r['max_dx'] * 1e3:.3f} | {r['max_dfn']:.3f} | {r['max_dfn_slide']:.4f} |"
+            )
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, help="folder of the checkpoint and figure"
+    )
+    parser.add_argument(
+        "--doc", type=Path, default=None, help="Markdown file (default: OUT/../reading_study.md)"
+    )
+    parser.add_argument("--quick", action="store_true", help="a few readings, for tests")
+    parser.add_argument(
+        "--bees-evals", type=int, default=None, help="Bees budget per reading (default 300)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="Bees seed (default 0)")
+    parser.add_argument("--threads", type=int, default=None, help="worker threads (default all)")
+    parser.add_argument("--fresh", action="store_true", help="ignore and replace the checkpoint")
+    args = parser.parse_args(argv)
+    bees_evals = args.bees_evals if args.bees_evals is not None else (40 if args.quick else 300)
+    if bees_evals < 0:
+        parser.error(f"--bees-evals {bees_evals} is invalid: at least 0")
+    if args.threads is not None and args.threads < 1:
+        parser.error(f"--threads {args.threads} is invalid: at least 1")
+    doc = args.doc or args.out.parent / "reading_study.md"
+    t0 = time.perf_counter()
+    try:
+        records = run_study(
+            args.out,
+            quick=args.quick,
+            bees_evals=bees_evals,
+            seed=args.seed,
+            threads=args.threads,
+            fresh=args.fresh,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    command = "python -m experiments.reading_study" + (" --quick" if args.quick else "")
+    if args.out != DEFAULT_OUT:
+        command += f" --out {args.out}"
+    text = markdown(records, args.out, command, time.perf_counter() - t0, bees_evals)
+    write_atomic(doc, text + "\n")
+    print(text)
+    print(f"wrote {doc}")
+
+
+if __name__ == "__main__":
+    main()
