@@ -57,6 +57,8 @@ PAPER_RATIO = F_OBJ_OPTIMUM / F_OBJ_INITIAL
 T1_MODES: tuple[str, ...] = ("detected", "scheduled")
 TARGET_MODES: tuple[str, ...] = ("ramp", "flat")
 DEFAULT_OUT = Path("docs/reading_study")
+#: "Near Table 2": f(initial) within this fraction of 11.096.
+NEAR_TABLE2 = 0.2
 
 
 @dataclass(frozen=True)
@@ -190,6 +192,25 @@ def twin_readings(quick: bool = False) -> list[Reading]:
     for k, z in itertools.product(stiff, zetas):
         c = 2.0 * z * math.sqrt(k * m)
         out.append(Reading(f"twin K {k:.0e} zeta {z:g}", "twin", wall=(k, c), bees=False))
+    # Does the 1 ms sampling of Eq. 12 decide the ratio? The same walls sampled every 0.1 ms.
+    fine = {"timestep": 1e-4}
+    if not quick:
+        out += [
+            Reading(
+                "twin KV static match, sampled 0.1 ms",
+                "twin",
+                fine,
+                wall=(kc["K"], kc["C"]),
+                bees=False,
+            ),
+            Reading(
+                "twin K 1e+06 zeta 1, sampled 0.1 ms",
+                "twin",
+                fine,
+                wall=(1e6, 2.0 * math.sqrt(1e6 * m)),
+                bees=False,
+            ),
+        ]
     return out
 
 
@@ -428,7 +449,7 @@ def _table(rows: list[dict], bees_col: bool) -> list[str]:
 
 def _twin_table(rows: list[dict]) -> list[str]:
     lines = [
-        "| wall | K [N/m] | C [N s/m] | f(initial) 1 ms | f(optimum) 1 ms | ratio 1 ms "
+        "| wall | K [N/m] | C [N s/m] | f(initial) grid | f(optimum) grid | ratio grid "
         "| f(initial) exact | f(optimum) exact | ratio exact |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
@@ -465,6 +486,24 @@ def summary(records: list[dict]) -> dict:
         "own": own,
     }
     s["n_mujoco"], s["n_twin"] = len(mj), len(twin)
+    s["fine"] = [
+        (
+            _ratio(r["f_initial"], r["f_optimum"]),
+            _ratio(r["f_initial_exact"], r["f_optimum_exact"]),
+            r["name"],
+        )
+        for r in twin
+        if "0.1 ms" in r["name"] and _ratio(r["f_initial"], r["f_optimum"]) is not None
+    ]
+    # Readings whose f(initial) lands near Table 2's 11.096 (within NEAR_TABLE2).
+    s["near_table2"] = ratios(
+        [
+            r
+            for r in mj + twin
+            if r["f_initial"] is not None
+            and abs(r["f_initial"] / F_OBJ_INITIAL - 1.0) <= NEAR_TABLE2
+        ]
+    )
     return s
 
 
@@ -474,41 +513,81 @@ def _range(pairs: list[tuple]) -> str:
     return f"{pairs[0][0]:.3f} ({pairs[0][1]}) to {pairs[-1][0]:.3f} ({pairs[-1][1]})"
 
 
-def figure(records: list[dict], path: Path) -> str:
-    """Heat map of the ratio over b_below x solref time constant (the rest at defaults or min)."""
+#: Joint-grid axes: the key in a joint reading's name, and the one-axis readings of that axis.
+AXIS_KEYS: dict[str, tuple[str, str]] = {
+    "b_below": ("b", "b_below "),
+    "c_above": ("c", "c_above "),
+    "approach": ("a", "approach "),
+    "solref timeconst": ("tc", "solref timeconst "),
+}
+AXIS_LABELS: dict[str, str] = {
+    "b_below": "b_below: B below the foot of the perpendicular [m]",
+    "c_above": "c_above: C above the foot of the perpendicular [m]",
+    "approach": "approach: A back from B along -n [m]",
+    "solref timeconst": "solref time constant [s]",
+}
+
+
+def influential_axes(records: list[dict]) -> list[tuple[float, str]]:
+    """Joint-grid axes ranked by the spread of the ratio over their one-axis readings."""
+    base = next((r for r in records if r["axis"] == "baseline"), None)
+    ranked = []
+    for axis, (_, prefix) in AXIS_KEYS.items():
+        rows = [r for r in records if r["name"].startswith(prefix) and r["axis"] != "joint"]
+        ratios = [_ratio(r["f_initial"], r["f_optimum"]) for r in [*rows, base] if r]
+        ratios = [x for x in ratios if x is not None]
+        ranked.append((max(ratios) - min(ratios) if ratios else 0.0, axis))
+    return sorted(ranked, reverse=True)
+
+
+def figure(records: list[dict], path: Path, axes_pair: tuple[str, str]) -> str:
+    """Heat maps of the ratio over two joint-grid axes: others at our defaults, and the minimum
+    over every other axis, t1 reading and force target."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    xkey, ykey = (AXIS_KEYS[a][0] for a in axes_pair)
+    defaults = {"b": 0.2, "c": 0.6, "a": 0.4, "tc": 0.02}
     joint = [r for r in records if r["axis"] == "joint"]
-    bs = sorted({_parse(r["name"], "b") for r in joint})
-    tcs = sorted({_parse(r["name"], "tc") for r in joint})
+    xs = sorted({_parse(r["name"], xkey) for r in joint})
+    ys = sorted({_parse(r["name"], ykey) for r in joint})
+
+    def at_defaults(name: str) -> bool:
+        others = [k for k in defaults if k not in (xkey, ykey)]
+        return (
+            all(_parse(name, k) == defaults[k] for k in others)
+            and "t1 detected" in name
+            and "target ramp" in name
+        )
+
     fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.6), constrained_layout=True)
+    rest = ", ".join(f"{k} {defaults[k]:g}" for k in defaults if k not in (xkey, ykey))
     for ax, (title, pick) in zip(
         axes,
         (
-            ("c = 0.6, a = 0.4, t1 detected, ramp", _defaults_only),
-            ("minimum over c, a, t1, force target", None),
+            (f"{rest}, t1 detected, ramp", at_defaults),
+            ("minimum over the other axes and t1 (ramp target)", lambda n: "target ramp" in n),
         ),
         strict=True,
     ):
-        grid = np.full((len(tcs), len(bs)), np.nan)
+        grid = np.full((len(ys), len(xs)), np.nan)
         for r in joint:
-            if pick is not None and not pick(r["name"]):
+            if not pick(r["name"]):
                 continue
-            i, j = tcs.index(_parse(r["name"], "tc")), bs.index(_parse(r["name"], "b"))
+            i, j = ys.index(_parse(r["name"], ykey)), xs.index(_parse(r["name"], xkey))
             ratio = _ratio(r["f_initial"], r["f_optimum"])
             if ratio is not None:
                 grid[i, j] = ratio if np.isnan(grid[i, j]) else min(grid[i, j], ratio)
-        im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto", vmin=0.4, vmax=1.4)
-        for i, j in itertools.product(range(len(tcs)), range(len(bs))):
+        im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto", vmin=0.4, vmax=2.5)
+        for i, j in itertools.product(range(len(ys)), range(len(xs))):
             if not np.isnan(grid[i, j]):
                 ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", color="w", size=9)
-        ax.set_xticks(range(len(bs)), [f"{b:g}" for b in bs])
-        ax.set_yticks(range(len(tcs)), [f"{t:g}" for t in tcs])
-        ax.set_xlabel("b_below: B below the foot of the perpendicular [m]")
-        ax.set_ylabel("solref time constant [s]")
+        ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+        ax.set_xlabel(AXIS_LABELS[axes_pair[0]], fontsize=8)
+        ax.set_ylabel(AXIS_LABELS[axes_pair[1]], fontsize=8)
         ax.set_title(title, fontsize=9)
     fig.colorbar(im, ax=axes, label=f"f(optimum) / f(initial)  (paper: {PAPER_RATIO:.2f})")
     fig.savefig(path, dpi=90)
@@ -521,19 +600,54 @@ def _parse(name: str, key: str) -> float:
     return float(parts[parts.index(key) + 1])
 
 
-def _defaults_only(name: str) -> bool:
-    return (
-        _parse(name, "c") == 0.6
-        and _parse(name, "a") == 0.4
-        and "t1 detected" in name
-        and "target ramp" in name
+def conclusion(s: dict) -> str:
+    """The verdict in words, every number taken from ``summary``."""
+    mj, ts, te = s["mujoco"], s["twin_sampled"], s["twin_exact"]
+    hit_mj = [x for x in mj if x[0] <= PAPER_RATIO]
+    if hit_mj:
+        return (
+            f"{len(hit_mj)} MuJoCo reading(s) reach the paper's ratio {PAPER_RATIO:.2f}, the "
+            f"lowest {hit_mj[0][0]:.3f} ({hit_mj[0][1]}): that reading reproduces Table 2's "
+            "signature and is a candidate task."
+        )
+    text = (
+        f"No MuJoCo reading tried reproduces Table 2: over {s['n_mujoco']} readings the ratio "
+        f"f(optimum) / f(initial) stays between {mj[0][0]:.3f} and {mj[-1][0]:.3f}, never "
+        f"near {PAPER_RATIO:.2f}; the paper's optimum is no better than its initial gains "
+        "under any of them."
+        if mj
+        else "No MuJoCo reading was run."
     )
+    hit_ts = [x for x in ts if x[0] <= PAPER_RATIO]
+    if hit_ts and not any(x[0] <= PAPER_RATIO for x in te):
+        text += (
+            f" The analytic twin's Kelvin-Voigt walls reach it only when Eq. 12 is sampled on "
+            f"the control grid: {len(hit_ts)} wall(s) give a grid ratio at or below "
+            f"{PAPER_RATIO:.2f} (lowest {hit_ts[0][0]:.3f}, {hit_ts[0][1]}), but integrated "
+            f"exactly along the same solutions every wall's ratio lies between "
+            f"{te[0][0]:.3f} and {te[-1][0]:.3f}. A stiff wall on the arm's own inertia "
+            "answers the impact with a force transient about as short as the sample period, "
+            "and the samples catch an arbitrary part of it (aliasing): the grid value, and "
+            "with it the ratio, records where the samples fell, not how good the gains are."
+        )
+        for grid, exact, name in s.get("fine", []):
+            text += (
+                f" Sampled every 0.1 ms, {name.split(',')[0]} gives {grid:.3f} (exact {exact:.3f})."
+            )
+    elif te and not any(x[0] <= PAPER_RATIO for x in te):
+        text += (
+            f" The analytic twin's walls do not reach it either (exact ratio "
+            f"{te[0][0]:.3f} to {te[-1][0]:.3f})."
+        )
+    return text
 
 
 def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_evals: int) -> str:
     """The published note, generated from the records alone."""
     s = summary(records)
-    fig = figure(records, out / "ratio.png")
+    ranked = influential_axes(records)
+    pair = (ranked[0][1], ranked[1][1])
+    fig = figure(records, out / "ratio.png", pair)
     by_axis: dict[str, list[dict]] = {}
     for r in records:
         by_axis.setdefault(r["axis"], []).append(r)
@@ -545,8 +659,10 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
     lines = [
         "# Reading study: can any reading of the paper reproduce its Table 2?",
         "",
-        f"Reproduce with `{command}` ({seconds:.0f} s of this run; readings already in "
-        "`docs/reading_study/readings.jsonl` are reused, `--fresh` recomputes all).",
+        f"Reproduce with `{command}`. The per-reading wall times recorded add up to "
+        f"{sum(r.get('seconds', 0.0) for r in records):.0f} s (on the shared 2-core machine); "
+        f"this invocation took {seconds:.0f} s, reusing the readings already in "
+        f"`{out}/readings.jsonl` (`--fresh` recomputes them all).",
         "",
         f"The paper's signature: f(optimum) / f(initial) = {F_OBJ_OPTIMUM:.4g} / "
         f"{F_OBJ_INITIAL:.5g} = **{PAPER_RATIO:.3f}** at its initial gains "
@@ -561,14 +677,28 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
         "",
         f"- MuJoCo readings ({s['n_mujoco']}): ratio from {_range(s['mujoco'])}. "
         f"Reaches {PAPER_RATIO:.2f}: **{'yes' if reached_mj else 'no'}**.",
-        f"- Analytic twin, Kelvin-Voigt walls ({s['n_twin']}), Eq. 12 sampled every 1 ms: "
+        f"- Analytic twin walls ({s['n_twin']}: MuJoCo's soft wall, two matched Kelvin-Voigt "
+        "walls and a K x damping-ratio grid), Eq. 12 on the sample grid: "
         f"ratio from {_range(tw_s)}. Reaches {PAPER_RATIO:.2f}: "
         f"**{'yes' if reached_ts else 'no'}**.",
         f"- The same walls, Eq. 12 integrated exactly along the solution: ratio from "
         f"{_range(tw_e)}. Reaches {PAPER_RATIO:.2f}: **{'yes' if reached_te else 'no'}**.",
+        f"- Readings with f(initial) within {NEAR_TABLE2:.0%} of {F_OBJ_INITIAL:.5g} "
+        f"({len(s['near_table2'])}): ratio from {_range(s['near_table2'])}.",
         f"- Own optimum / f(initial) over the Bees readings: {_range(s['own'])}.",
         "",
-        f"![ratio over b_below and the contact time constant]({out.name}/{fig})",
+        "## Conclusion (computed)",
+        "",
+        conclusion(s),
+        "",
+        f"![ratio over {pair[0]} and {pair[1]}]({out.name}/{fig})",
+        "",
+        "The figure's axes are the two joint-grid axes whose one-axis readings spread the ratio "
+        "most (spread: "
+        + ", ".join(f"{a} {v:.3f}" for v, a in ranked)
+        + "); left panel: the other axes at our defaults; right panel: the lowest ratio over "
+        "every other joint-grid axis and both t1 readings, with the ramp target (the flat "
+        "target pulls every ratio to about 1, see below).",
         "",
     ]
     titles = {
@@ -598,6 +728,11 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
             "",
             *_table(joint[:10], False),
             "",
+            "The ten lowest with the force target following the ramp (a flat 50 N target adds "
+            "the same large ramp error to both gain sets and pulls every ratio to 1):",
+            "",
+            *_table([r for r in joint if "target ramp" in r["name"]][:10], False),
+            "",
         ]
     if "twin" in by_axis:
         lines += [
@@ -605,8 +740,9 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
             "",
             "`experiments.analytic_twin` with fn = max(0, K p + C p') while the tip penetrates "
             "by p (the arm's own effective mass along the normal; damping ratio zeta = "
-            "C / (2 sqrt(K m))). `1 ms`: Eq. 12 on the 1 ms grid, as MuJoCo's samples are "
-            "scored; `exact`: the same integral integrated along the continuous solution.",
+            "C / (2 sqrt(K m))). `grid`: Eq. 12 on the sample grid (1 ms, or 0.1 ms where the "
+            "name says so), as MuJoCo's samples are scored; `exact`: the same integral "
+            "integrated along the continuous solution.",
             "",
             *_twin_table(by_axis["twin"]),
             "",

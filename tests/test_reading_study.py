@@ -105,6 +105,9 @@ def test_summary_verdicts_follow_the_numbers():
     assert s["twin_sampled"] == [(0.4, "w")] and s["twin_exact"] == [(1.1, "w")]
     assert s["own"] == [(0.5, "x")]
     assert s["twin_sampled"][0][0] <= rs.PAPER_RATIO < s["mujoco"][0][0]
+    assert s["near_table2"] == [(0.4, "w"), (0.9, "y"), (1.2, "x")]  # f(initial) 10 ~ 11.096
+    text = rs.conclusion(s)
+    assert "aliasing" in text and "0.400" in text and "1.100" in text
 
 
 def test_cli_rejects_bad_flags(capsys):
