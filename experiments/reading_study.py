@@ -57,6 +57,8 @@ PAPER_RATIO = F_OBJ_OPTIMUM / F_OBJ_INITIAL
 T1_MODES: tuple[str, ...] = ("detected", "scheduled")
 TARGET_MODES: tuple[str, ...] = ("ramp", "flat")
 DEFAULT_OUT = Path("docs/reading_study")
+#: Bees budget of a twin reading (a twin rollout costs ~10x a batched MuJoCo one).
+TWIN_BEES_EVALS = 96
 #: "Near Table 2": f(initial) within this fraction of 11.096.
 NEAR_TABLE2 = 0.2
 
@@ -192,6 +194,13 @@ def twin_readings(quick: bool = False) -> list[Reading]:
     for k, z in itertools.product(stiff, zetas):
         c = 2.0 * z * math.sqrt(k * m)
         out.append(Reading(f"twin K {k:.0e} zeta {z:g}", "twin", wall=(k, c), bees=False))
+    # Where do the most paper-like walls put their own optimum (grid and exact objective)?
+    if not quick:
+        for label, wall in (
+            ("KV static match", (kc["K"], kc["C"])),
+            ("K 1e+06 zeta 1", (1e6, 2.0 * math.sqrt(1e6 * m))),
+        ):
+            out.append(Reading(f"twin bees {label}", "twin bees", wall=wall, bees=True))
     # Does the 1 ms sampling of Eq. 12 decide the ratio? The same walls sampled every 0.1 ms.
     fine = {"timestep": 1e-4}
     if not quick:
@@ -316,6 +325,25 @@ def run_reading(reading: Reading, bees_evals: int, seed: int, threads: int | Non
             f_initial_exact=float(exact[0]),
             f_optimum_exact=float(exact[1]),
         )
+        if reading.bees and bees_evals > 0:
+            budget = min(bees_evals, TWIN_BEES_EVALS)
+            for key, col in (("own", 0), ("own_exact", 1)):
+
+                def fun(gains: np.ndarray, col: int = col) -> np.ndarray:
+                    return twin_values(reading, np.atleast_2d(gains))[col]
+
+                res = bees.minimize(
+                    fun,
+                    GAIN_BOUNDS,
+                    x0=PAPER_INITIAL.as_array(),
+                    **TABLE1,
+                    max_evals=budget,
+                    seed=seed,
+                    vectorized=True,
+                )
+                out[f"{key}_optimum"] = res.x.tolist()
+                out[f"{key}_f"] = float(res.fun)
+                out[f"{key}_nfev"] = int(res.nfev)
     else:
         fun = mujoco_objective(reading, threads)
         f = fun(paper)
@@ -466,7 +494,7 @@ def _twin_table(rows: list[dict]) -> list[str]:
 
 def summary(records: list[dict]) -> dict:
     """Ratio ranges per family, the closest reading to 0.43 and whether any reaches it."""
-    mj = [r for r in records if r["axis"] not in ("twin", "fidelity")]
+    mj = [r for r in records if r["axis"] not in ("twin", "twin bees", "fidelity")]
     twin = [r for r in records if r["axis"] == "twin"]
 
     def ratios(rows: list[dict], a: str = "f_initial", b: str = "f_optimum") -> list[tuple]:
@@ -747,6 +775,29 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
             *_twin_table(by_axis["twin"]),
             "",
         ]
+    if "twin bees" in by_axis:
+        lines += [
+            "### The twin walls' own optima",
+            "",
+            f"A Bees run ({TWIN_BEES_EVALS} evaluations, Table 1's colony, seed 0, from "
+            "(25, 3, 0)) on each objective: the grid-sampled Eq. 12 and the exact integral.",
+            "",
+            "| wall | objective | own optimum (k, b, i) | its f | its f / f(initial) |",
+            "|---|---|---|---|---|",
+        ]
+        for r in by_axis["twin bees"]:
+            for key, label, base in (
+                ("own", "grid", "f_initial"),
+                ("own_exact", "exact", "f_initial_exact"),
+            ):
+                if f"{key}_optimum" in r:
+                    k, b, i = r[f"{key}_optimum"]
+                    lines.append(
+                        f"| {r['name'].removeprefix('twin bees ')} | {label} | "
+                        f"({k:.3g}, {b:.3g}, {i:.3g}) | {_fmt(r[f'{key}_f'])} | "
+                        f"{_fmt(_ratio(r[base], r[f'{key}_f']), '.3f')} |"
+                    )
+        lines.append("")
     if "fidelity" in by_axis:
         lines += [
             "## Fidelity: the twin with MuJoCo's soft wall against `simulate`",
