@@ -628,6 +628,39 @@ def _parse(name: str, key: str) -> float:
     return float(parts[parts.index(key) + 1])
 
 
+def mapping_section(scenario: Scenario) -> list[str]:
+    """MuJoCo's contact of ``scenario`` as a Kelvin-Voigt wall, with the numbers."""
+    from experiments.analytic_twin import mujoco_equivalent_kc
+
+    kc = mujoco_equivalent_kc(scenario)
+    (tc, zeta), dmax = scenario.solref, scenario.solimp[1]
+    omega = math.sqrt(kc["k_ref"] * kc["impedance"])
+    return [
+        "### MuJoCo's contact as a wall: solref / solimp -> (K, C)",
+        "",
+        f"MuJoCo (solref = ({tc:g}, {zeta:g}), solimp = {scenario.solimp}) asks the contact's "
+        "acceleration to follow a_ref = b p' + k d(p) p with k = 1 / (dmax^2 tc^2 zeta^2) = "
+        f"{kc['k_ref']:.1f} s^-2 and b = 2 / (dmax tc) = {kc['b_ref']:.2f} s^-1 (dmax = "
+        f"{dmax:g}); its force is f = max(0, (a_ref - a0) / (A + R)) with A = n.J M^-1 J^T n "
+        f"the exact inverse effective mass (at B, m = 1/A = {kc['effective_mass']:.3f} kg), "
+        "a0 the unconstrained outward acceleration and R = (1 - d) / d A0, where A0 = "
+        f"{kc['diag_approx']:.5f} kg^-1 is MuJoCo's approximation of A (`body_invweight0` of "
+        "the tip's body, at q = 0; checked against `efc_R` in tests/test_analytic_twin.py). "
+        "Eliminating a0, in one dimension this is exactly a Kelvin-Voigt wall K = k d / R, "
+        "C = b / R whose normal inertia is raised by 1/R. At the static push of "
+        f"{scenario.force:g} N: penetration {kc['penetration'] * 1e3:.4f} mm, d = "
+        f"{kc['impedance']:.4f}, R = {kc['regulariser']:.5f} kg^-1, so **K = "
+        f"{kc['K']:.4g} N/m, C = {kc['C']:.4g} N s/m, added normal mass 1/R = "
+        f'{kc["added_mass"]:.1f} kg**. The "mass-normalised" reading K = m k d = '
+        f"{kc['K_mass_normalised']:.4g} N/m, C = m b = {kc['C_mass_normalised']:.4g} N s/m "
+        f"keeps MuJoCo's reference response (sqrt(k d) = {omega:.1f} rad/s, damping ratio "
+        f"{kc['b_ref'] / (2 * omega):.2f}) on the arm's own mass instead, with a static "
+        "penetration 50 / K unlike MuJoCo's. Both are rows of the twin table; only the full "
+        "soft-wall law (its first row) gives MuJoCo's f_obj (compare with the defaults row).",
+        "",
+    ]
+
+
 def conclusion(s: dict) -> str:
     """The verdict in words, every number taken from ``summary``."""
     mj, ts, te = s["mujoco"], s["twin_sampled"], s["twin_exact"]
@@ -775,6 +808,7 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
             *_twin_table(by_axis["twin"]),
             "",
         ]
+    lines += mapping_section(Scenario())
     if "twin bees" in by_axis:
         lines += [
             "### The twin walls' own optima",

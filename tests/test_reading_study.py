@@ -120,3 +120,31 @@ def test_cli_rejects_bad_flags(capsys):
     with pytest.raises(SystemExit) as exc:
         rs.main(["--no-such-flag"])
     assert exc.value.code == 2
+
+
+def test_markdown_and_figure_from_records(tmp_path):
+    rng = np.random.default_rng(0)
+    records = []
+    for r in rs.one_axis_readings(True) + rs.joint_readings(True):
+        fi = float(rng.uniform(1, 20))
+        records.append({"name": r.name, "axis": r.axis, "f_initial": fi, "f_optimum": fi * 1.1})
+    records[0].update(own_optimum=[1.0, 2.0, 0.5], own_f=1.0)
+    records.append(
+        {
+            "name": "twin K 1e+06 zeta 1",
+            "axis": "twin",
+            "K": 1e6,
+            "C": 2722.0,
+            "f_initial": 10.0,
+            "f_optimum": 3.0,
+            "f_initial_exact": 10.0,
+            "f_optimum_exact": 11.0,
+        }
+    )
+    out = tmp_path / "rs"
+    out.mkdir()
+    text = rs.markdown(records, out, "python -m experiments.reading_study", 1.0, 5)
+    assert "## Conclusion (computed)" in text and "aliasing" in text
+    assert "solref / solimp -> (K, C)" in text
+    png = out / "ratio.png"
+    assert png.is_file() and 0 < png.stat().st_size < 300_000
