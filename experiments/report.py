@@ -225,6 +225,24 @@ def _differences(r: dict) -> list[str]:
                 f"{PHASE_LABELS[ph]} {v / total * 100:.1f} %" for ph, v in parts.items()
             )
             lines.append(f"- **Where Eq. 12 accrues** ({name} gains): {shares}.")
+    study = r.get("reading_study")
+    if study:
+        mj = study["ratio_range"]["mujoco"]
+        twin = study["ratio_range"].get("twin_exact")
+        lines.append(
+            f"- **Other readings of the paper**: the reading study `{study['file']}` "
+            f"(`{study['command']}`) measured f(paper optimum) / f(paper initial) under "
+            f"{study['readings']} MuJoCo readings of what the paper leaves open: "
+            f"{mj[0]:.3f} - {mj[1]:.3f}"
+            + (
+                ""
+                if twin is None
+                else f", and {twin[0]:.3f} - {twin[1]:.3f} in its analytic "
+                "twin's Kelvin-Voigt walls integrated exactly"
+            )
+            + f"; the paper's ratio {study['paper_ratio']:.3f} is "
+            + ("reached." if study["reached"] else "reached by none of them.")
+        )
     lines.append(
         f"- **Contact and timestep**: how f_obj moves with MuJoCo's contact parameters and the "
         f"timestep is measured in {_cite('contact')}."

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import platform
 import sys
@@ -38,7 +39,7 @@ from controllers import FEEDFORWARD_MODES, ImpedanceGains, paper
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
 from envs import TASKS, Scenario, Task, Trajectory, get_task, integrand, simulate
 from envs.scenario import PHASES
-from experiments import figures, report
+from experiments import figures, reading_study, report
 from experiments.io import Checkpoint, write_json
 from experiments.tuning import tune_gains
 
@@ -53,6 +54,8 @@ PAPER = {
 QUICK = {"evals": 330, "ablation_evals": 42, "wide_evals": 102}
 #: The `wide` comparison: the budget at which the tasks' done-when check is stated.
 DEFAULT_WIDE_EVALS = 3000
+#: The published reading study the report cites (``python -m experiments.reading_study``).
+READING_STUDY = Path(__file__).resolve().parents[1] / "docs" / "reading_study" / "readings.jsonl"
 DEFAULT_ABLATION_EVALS = 106  # the initial population and 3 cycles
 
 
@@ -340,6 +343,31 @@ def wide_optimum(settings: Settings) -> dict | None:
     }
 
 
+def reading_study_summary(path: Path = READING_STUDY) -> dict | None:
+    """What the published reading study measured (None if it is not there): the ratio
+    f(paper optimum) / f(paper initial) over its MuJoCo readings and its twin's exact walls."""
+    if not path.is_file():
+        return None
+    records = []
+    for line in path.read_text().splitlines()[1:]:  # the first line is the header
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            break  # a line cut by a kill
+    s = reading_study.summary(records)
+    if not s["mujoco"]:
+        return None
+    ratios = {key: [s[key][0][0], s[key][-1][0]] for key in ("mujoco", "twin_exact") if s[key]}
+    return {
+        "file": "docs/reading_study.md",
+        "command": "python -m experiments.reading_study",
+        "readings": s["n_mujoco"],
+        "ratio_range": ratios,
+        "paper_ratio": reading_study.PAPER_RATIO,
+        "reached": any(lo <= reading_study.PAPER_RATIO for lo, _ in ratios.values()),
+    }
+
+
 def _error_by_phase(tr: Trajectory) -> dict[str, float]:
     """Eq. 12 integrated over each phase of the objective window (approach part: the impact)."""
     s = tr.scenario
@@ -429,6 +457,7 @@ def main(argv: list[str] | None = None) -> int:
         "initial_max_position_error_m": initial.max_position_error(),
         "ablation": rows,
         "wide": wide,
+        "reading_study": reading_study_summary(),
         "wall_time_s": time.perf_counter() - t_start,
         "scenario": scenario.to_dict(),
         "settings": {

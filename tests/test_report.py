@@ -92,3 +92,14 @@ def test_the_wide_comparison_is_the_run_s(quick, tmp_path):
     assert f"{wide['evaluations']} evaluations) finds ({wide['best']['k']:.4g}," in text
     assert f"largest path error {wide['max_position_error_m'] * 1e3:.2f} mm" in text
     assert "the `wide` task" not in _write(tmp_path, {**r, "wide": None})
+
+
+@pytest.mark.parametrize(("low", "word"), [(0.995, "reached by none of them"), (0.3, "reached.")])
+def test_the_reading_study_is_cited_with_its_numbers(quick, tmp_path, low, word):
+    _, r = quick
+    other = copy.deepcopy(r)
+    assert other["reading_study"]["command"] == "python -m experiments.reading_study"
+    other["reading_study"]["ratio_range"]["mujoco"][0] = low
+    other["reading_study"]["reached"] = low <= other["reading_study"]["paper_ratio"]
+    text = _write(tmp_path, other)
+    assert f"{low:.3f} - " in text and word in text

@@ -1,0 +1,67 @@
+"""The published default run (docs/results/) is tracked, complete, the README's, and current."""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from controllers.paper import PAPER_INITIAL
+from envs import get_task, simulate
+from experiments.figures import FIGURES
+
+ROOT = Path(__file__).resolve().parents[1]
+PUBLISHED = ROOT / "docs" / "results"
+
+
+@pytest.fixture(scope="module")
+def results() -> dict:
+    return json.loads((PUBLISHED / "results.json").read_text())
+
+
+def test_the_published_run_is_complete(results):
+    assert not results["partial"]
+    assert results["evaluations"] == results["budget"]
+    for name in (*FIGURES.values(), "report.md"):
+        assert (PUBLISHED / name).is_file(), name
+    if results["video"]:
+        assert (PUBLISHED / results["video"]).is_file()
+
+
+def _readme_table2() -> dict[str, tuple[str, str]]:
+    """The README's Table 2 rows: name -> (ours initial, ours Bees) as printed."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Results", 1)[1].split("\n## ", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip().strip("*") for c in line.strip().strip("|").split("|")]
+        if cells and cells[0] in ("k", "b", "i", "f_obj"):
+            rows[cells[0]] = (cells[1], cells[2])
+    return rows
+
+
+def _same(printed: str, value: float) -> bool:
+    decimals = len(printed.split(".")[1]) if "." in printed else 0
+    return printed == f"{value:.{decimals}f}"
+
+
+def test_readme_table2_is_the_published_results(results):
+    rows = _readme_table2()
+    assert set(rows) == {"k", "b", "i", "f_obj"}
+    for name, (initial, best) in rows.items():
+        assert _same(initial, results["initial"][name]), (name, initial)
+        assert _same(best, results["best"][name]), (name, best)
+    text = (ROOT / "README.md").read_text()
+    assert re.search(rf"{results['reduction'] * 100:.1f} %", text)
+
+
+def test_the_published_numbers_are_today_s_physics(results):
+    """Re-rolling the published gains gives the published f_obj: the run is not stale."""
+    task = get_task(results["task"])
+    for key, gains in (
+        ("initial", PAPER_INITIAL.as_array()),
+        ("best", np.array([results["best"][g] for g in "kbi"])),
+    ):
+        tr = simulate(gains, task.scenario, feedforward=results["feedforward"])
+        assert tr.f_obj == pytest.approx(results[key]["f_obj"], rel=1e-9), key
