@@ -1,15 +1,18 @@
-"""Actions of ``Impedance2R-v0``: the map between a ``"gains"`` action and a task's gain box,
-and the argument checks the env shares."""
+"""Actions and arguments of ``Impedance2R-v0``: the map between a ``"gains"`` action and a
+task's gain box, and the checks of the env's constructor arguments."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
-from controllers.exceptions import InvalidParameterError
+from controllers.exceptions import InvalidParameterError, UnknownNameError
 from controllers.gains import ImpedanceGains
 from controllers.paper import GAIN_BOUNDS
+from envs.scenario import Scenario
+from envs.tasks import Task
 
 Bounds = tuple[tuple[float, float], ...]
 
@@ -72,3 +75,56 @@ def check_number(value: object, name: str, *, positive: bool = False) -> None:
         raise InvalidParameterError(
             name, value, "a finite number " + ("> 0" if positive else ">= 0")
         )
+
+
+#: Constructor arguments stored as floats.
+FLOAT_ARGUMENTS = (
+    "max_offset",
+    "max_torque",
+    "reset_noise_scale",
+    "force_limit_penalty",
+    "divergence_penalty",
+)
+
+
+def check_arguments(
+    kwargs: dict, names: dict[str, tuple[str, ...]], render_modes: tuple[str | None, ...]
+) -> None:
+    """Checks the env's constructor arguments, naming the one that is bad.
+
+    Raises:
+        UnknownNameError: for a mode or window that does not exist.
+        InvalidParameterError: for a number out of its range.
+    """
+    for name, known in (*names.items(), ("render_mode", render_modes)):
+        if kwargs[name] not in known:
+            label = name.replace("_", " ")
+            raise UnknownNameError(label, str(kwargs[name]), tuple(map(str, known)))
+    for name, minimum in (("frame_skip", 1), ("width", 1), ("height", 1), ("max_geom", 100)):
+        check_int(kwargs[name], name, minimum)
+    for name in FLOAT_ARGUMENTS:
+        check_number(kwargs[name], name, positive=name in ("max_offset", "max_torque"))
+    if kwargs["force_limit"] is not None:
+        check_number(kwargs["force_limit"], "force_limit", positive=True)
+    if kwargs["camera_name"] is not None and kwargs["camera_id"] is not None:
+        raise InvalidParameterError(
+            "camera_id", kwargs["camera_id"], "None when camera_name is given"
+        )
+
+
+def as_scenario(scenario: object, task: Task, split: str) -> Scenario:
+    """The env's scenario: ``scenario`` (a ``Scenario`` or a dict of its fields) or the task's.
+
+    Raises:
+        InvalidParameterError: for anything else; UnknownNameError for a bad ``split``.
+    """
+    if scenario is None:
+        return task.scenario_for(0, split)  # checks the split
+    task.scenario_for(0, split)
+    if isinstance(scenario, Mapping):
+        return Scenario(**scenario)
+    if not isinstance(scenario, Scenario):
+        raise InvalidParameterError(
+            "scenario", scenario, "a Scenario, a dict of its fields or None"
+        )
+    return scenario

@@ -14,17 +14,18 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco import MujocoEnv
 
 from assets import ARM_XML
-from controllers.exceptions import InvalidParameterError, UnknownNameError
+from controllers.exceptions import InvalidParameterError
 from controllers.feedforward import check_feedforward
 from controllers.gains import ImpedanceGains
 from controllers.measured import MeasuredController
 from controllers.paper import PAPER_OPTIMUM
 from envs import rendering
 from envs.actions import (
+    FLOAT_ARGUMENTS,
     Bounds,
     action_to_gains,
-    check_int,
-    check_number,
+    as_scenario,
+    check_arguments,
     finite_vector,
     gains_to_action,
 )
@@ -33,7 +34,7 @@ from envs.health import CHECK_EVERY, MAX_JOINT_SPEED, divergence
 from envs.model import initial_state, make_model, motor_ctrl_indices, sensor_slice
 from envs.objective import ForceSensor, integrand
 from envs.registration import DEFAULT_FRAME_SKIP, episode_steps
-from envs.scenario import PHASES, Scenario
+from envs.scenario import Scenario
 from envs.tasks import Task, get_task
 
 ACTION_MODES: tuple[str, ...] = ("gains", "offset", "torque")
@@ -53,6 +54,8 @@ OBSERVATION_NAMES: tuple[str, ...] = (
     *("x_d", "y_d", "xdot_d", "ydot_d", "fn", "f_d", "time", "phase", "in_contact"),
     *("integral_x", "integral_y"),
 )
+#: The terms of the reward, in the order they are added (``info`` holds each).
+REWARD_TERMS = ("reward_position", "reward_force", "reward_force_limit", "reward_divergence")
 __all__ = ["OBSERVATION_NAMES", "Impedance2REnv", "action_to_gains", "gains_to_action"]
 
 
@@ -92,14 +95,10 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
     the first contact, as f_obj's, so a constant-gains episode returns exactly -f_obj; with
     ``"episode"`` it starts at t = 0. ``info`` holds each term; they add up to the reward.
 
-    ## Starting State
-    At rest at A, integral 0, time 0; with ``reset_noise_scale`` = s > 0, U[-s, s] on qpos and
-    qvel from ``self.np_random``.
-
-    ## Episode End
-    Terminates when the simulation diverges (``info["reason"]`` says why) or, with
-    ``terminate_on_force_limit``, on Fn > ``force_limit``. The env never truncates itself;
-    ``gym.make`` adds a ``TimeLimit`` of ``envs.registration.episode_steps``.
+    ## Starting State and Episode End
+    At rest at A (``reset_noise_scale`` = s > 0 adds U[-s, s] to qpos and qvel). Terminates on
+    divergence (``info["reason"]``) or, with ``terminate_on_force_limit``, on Fn >
+    ``force_limit``; ``gym.make``'s ``TimeLimit`` truncates (``registration.episode_steps``).
 
     ## Version History
     * v0: initial version.
@@ -145,32 +144,12 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         self.task = task if isinstance(task, Task) else get_task(task)
         self.split = split
         self._fixed_scenario = scenario is not None or not self.task.randomized
-        if scenario is None:
-            scenario = self.task.scenario_for(0, split)  # checks the split
-        elif isinstance(scenario, Mapping):
-            scenario = Scenario(**scenario)
-        elif not isinstance(scenario, Scenario):
-            raise InvalidParameterError(
-                "scenario", scenario, "a Scenario, a dict of its fields or None"
-            )
-        self.scenario: Scenario = scenario
-        for name, value, known in (
-            ("action mode", action_mode, ACTION_MODES),
-            ("objective window", objective_window, OBJECTIVE_WINDOWS),
-            ("render mode", render_mode, (None, *RENDER_MODES)),
-        ):
-            if value not in known:
-                raise UnknownNameError(name, str(value), tuple(map(str, known)))
-        for name, minimum in (("frame_skip", 1), ("width", 1), ("height", 1), ("max_geom", 100)):
-            check_int(kwargs[name], name, minimum)
-        for name in ("max_offset", "max_torque"):
-            check_number(kwargs[name], name, positive=True)
-        for name in ("reset_noise_scale", "force_limit_penalty", "divergence_penalty"):
-            check_number(kwargs[name], name)
-        if force_limit is not None:
-            check_number(force_limit, "force_limit", positive=True)
-        if camera_name is not None and camera_id is not None:
-            raise InvalidParameterError("camera_id", camera_id, "None when camera_name is given")
+        self.scenario: Scenario = as_scenario(scenario, self.task, split)
+        check_arguments(
+            kwargs,
+            {"action_mode": ACTION_MODES, "objective_window": OBJECTIVE_WINDOWS},
+            (None, *RENDER_MODES),
+        )
         self.bounds: Bounds = self.task.bounds
         self.action_mode = action_mode
         self.feedforward = check_feedforward(feedforward or self.task.feedforward)
@@ -179,13 +158,11 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
             if isinstance(fixed_gains, ImpedanceGains)
             else ImpedanceGains.from_array(fixed_gains)
         )
-        self.max_offset, self.max_torque = float(max_offset), float(max_torque)
+        for name in FLOAT_ARGUMENTS:
+            setattr(self, name, float(kwargs[name]))
         self.objective_window = objective_window
-        self.reset_noise_scale = float(reset_noise_scale)
         self.force_limit = None if force_limit is None else float(force_limit)
-        self.force_limit_penalty = float(force_limit_penalty)
         self.terminate_on_force_limit = bool(terminate_on_force_limit)
-        self.divergence_penalty = float(divergence_penalty)
         self.xml_file = xml_file
         self.default_camera_config = default_camera_config or DEFAULT_CAMERA_CONFIG
         self.overlays = bool(overlays)
@@ -247,7 +224,6 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
             self.mujoco_renderer = None
         self._setup_scenario()
 
-    # -- MujocoEnv hooks ---------------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """The scenario's model (``envs.make_model``, or ``xml_file``) and data at rest at A."""
         if self.xml_file is None:
@@ -281,7 +257,6 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
     def _get_reset_info(self) -> dict[str, Any]:
         return self._info(_NO_REWARD, False, False, "")
 
-    # -- properties ------------------------------------------------------------------------------
     @property
     def episode_steps(self) -> int:
         """Env steps that cover the whole scenario (the ``TimeLimit`` it needs)."""
@@ -297,7 +272,6 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         """The impedance gains in force."""
         return self.controller.gains
 
-    # -- Gymnasium API -----------------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -402,12 +376,7 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
                 r_pos, r_force = -dt * w * sum(pos.tolist()), -dt * sum(force.tolist())
         if self.force_limit is not None:
             r_limit = -self.force_limit_penalty * dt * int(np.count_nonzero(fn > self.force_limit))
-        terms = {
-            "reward_position": r_pos,
-            "reward_force": r_force,
-            "reward_force_limit": r_limit,
-            "reward_divergence": r_div,
-        }
+        terms = dict(zip(REWARD_TERMS, (r_pos, r_force, r_limit, r_div), strict=True))
         return r_pos + r_force + r_limit + r_div, terms
 
     def render(self) -> np.ndarray | tuple[np.ndarray, np.ndarray] | None:
@@ -423,23 +392,9 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         self.mujoco_renderer = None
 
     def overlay_state(self) -> dict[str, Any]:
-        """What the overlays draw: tip, x_d (with offset), Fn, F_d, the trail and the gains."""
-        step = min(self._step, self._n - 1)
-        x_d = self._x_d_list[step]
-        if self.action_mode == "offset":
-            x_d = [x_d[0] + self._offset[0], x_d[1] + self._offset[1]]
-        return {
-            "tip": self.data.site_xpos[self._site, :2].tolist(),
-            "x_d": x_d,
-            "fn": self._fn_last,
-            "f_d": self._f_d_list[step],
-            "trail": list(self._trail),
-            "time": float(self.data.time),
-            "gains": self.controller.gains,
-            "phase": PHASES[self._phase(self._step)],
-        }
+        """What the overlays draw (``envs.rendering.overlay_state``)."""
+        return rendering.overlay_state(self)
 
-    # -- internals ------------------------------------------------------------------------------
     def _reset_episode_state(self) -> None:
         self._step = 0
         self._contact_step: int | None = None
@@ -513,9 +468,4 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         return info
 
 
-_NO_REWARD = {
-    "reward_position": 0.0,
-    "reward_force": 0.0,
-    "reward_force_limit": 0.0,
-    "reward_divergence": 0.0,
-}
+_NO_REWARD = dict.fromkeys(REWARD_TERMS, 0.0)

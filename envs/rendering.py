@@ -29,7 +29,7 @@ import numpy as np
 from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
 from controllers.exceptions import InvalidParameterError, UnknownNameError
-from envs.scenario import Scenario
+from envs.scenario import PHASES, Scenario
 
 if TYPE_CHECKING:
     from envs.impedance2r_env import Impedance2REnv
@@ -48,6 +48,24 @@ _CAPSULE = mujoco.mjtGeom.mjGEOM_CAPSULE
 _SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
 _ARROW = mujoco.mjtGeom.mjGEOM_ARROW
 _SCRATCH = mujoco.MjvGeom()  # mjv_connector writes here; markers copy size, pos and mat out
+
+
+def overlay_state(env: Impedance2REnv) -> dict[str, Any]:
+    """What the overlays draw: tip, x_d (with offset), Fn, F_d, the trail and the gains."""
+    step = min(env.physics_step, env.reference.n - 1)
+    x_d = env.reference.x[step].tolist()
+    if env.action_mode == "offset":
+        x_d = [x_d[0] + env._offset[0], x_d[1] + env._offset[1]]
+    return {
+        "tip": env.data.site("tip").xpos[:2].tolist(),
+        "x_d": x_d,
+        "fn": env._fn_last,
+        "f_d": float(env.reference.force[step]),
+        "trail": list(env._trail),
+        "time": float(env.data.time),
+        "gains": env.controller.gains,
+        "phase": PHASES[int(env.scenario.phase(env.physics_step * env.scenario.timestep))],
+    }
 
 
 #: Trail points closer than this to the last one are not stored [m^2].
