@@ -3,9 +3,10 @@
     python -m experiments.task_optimum --task wide [--evals 3000] [--seed 0] [--out DIR]
 
 Runs ``bees.minimize`` (Table 1's colony) over the task's box from ``Task.x0`` with at most
-``--evals`` evaluations of the task's f_obj (``envs.tasks.task_objective``), then reports for the
-optimum: each gain's distance from its bounds as a fraction of the range, the largest path error
-on the contact window, Fn's band on B -> C from 7.5 s, and f_obj at dt / 2. Writes
+``--evals`` evaluations of the task's f_obj (``envs.tasks.task_objective``), then reports for
+the optimum (or for ``--gains``, without a search): each gain's distance from its bounds as a
+fraction of the range, the largest path error on the contact window, Fn's band on B -> C from
+7.5 s, f_obj at dt / 2 and, for a noisy task, f_obj on noise seeds 1-7. Writes
 ``optimum_<task>.json`` into ``--out``.
 """
 
@@ -38,7 +39,18 @@ def check_optimum(task_name: str, gains: np.ndarray, threads: int | None = None)
         min(x - lo, hi - x) / (hi - lo) for x, (lo, hi) in zip(g[0], task.bounds, strict=True)
     ]
     band = record.force_band()
-    return {
+    other = {}
+    if task.noise_seeds:  # the optimum on noise it was not tuned on
+        others = [
+            float(evaluate(g, task.scenario, threads=threads, seed=s)[0])
+            for s in range(1, 8)
+            if s not in task.noise_seeds
+        ]
+        other = {
+            "f_obj_other_seeds": others,
+            "other_seeds_rel_std": float(np.std(others) / np.mean(others)),
+        }
+    return other | {
         "task": task_name,
         "gains": g[0].tolist(),
         "f_obj": float(f[0]),
@@ -57,10 +69,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the Bees Algorithm")
     parser.add_argument("--threads", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("results/tasks"))
+    parser.add_argument(
+        "--gains", type=float, nargs=3, metavar=("K", "B", "I"), help="check these, no search"
+    )
     args = parser.parse_args(argv)
     if args.evals < 1:
         parser.error("--evals must be >= 1")
     task = get_task(args.task)
+    if args.gains:
+        out = check_optimum(args.task, np.array(args.gains), args.threads)
+        out["command"] = (
+            f"python -m experiments.task_optimum --task {args.task} --gains "
+            + " ".join(f"{g:.10g}" for g in args.gains)
+        )
+        print(json.dumps(out, indent=2))
+        return 0
     start = time.perf_counter()
     result = bees.minimize(
         lambda x: task_objective(task, x, threads=args.threads),
