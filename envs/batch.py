@@ -18,6 +18,12 @@ actuator can express; they fall back to the same law vectorised in numpy over al
 stepped together by ``mujoco.batch`` (Python runs once per step for the whole batch: slower
 than the compiled path, much faster than one reference rollout after the other).
 
+A real arm (``Scenario.measured_arm``: encoders, actuation delay, torque limits, a payload,
+torque noise) runs the encoder-reading law of ``controllers.measured`` the same way, in lockstep:
+no actuator reads an encoder, and a limit or delay on the joint torque J^T F + tau_ff cannot be
+put on Cartesian actuators plus gravcomp. Its torque noise comes from ``seed`` and is the same
+for every candidate.
+
 Every candidate runs on its own ``MjData`` from the same initial state, so its result does not
 depend on its position in the batch, the batch size or the thread count.
 """

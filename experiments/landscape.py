@@ -3,12 +3,12 @@
     python -m experiments.landscape --task wide [--resolution 12] [--i-values 4] [--out DIR]
     python -m experiments.landscape --markdown docs/landscape.md --out DIR   # the published page
 
-For each (k, b) of a grid (log-spaced along an axis whose box spans two decades from lo > 0)
-f_obj is evaluated at ``--i-values`` integral gains spread over the box and the best is kept. The
-figure marks the grid optimum, the paper's optimum and initial gains; the local minima are the
-grid points below all their neighbours. Writes ``landscape_<task>.json`` and ``.png`` into
-``--out``; ``--markdown`` assembles every task's JSON there into one page. A randomized task is
-mapped at its nominal wall (the ``wide`` scenario).
+For each (k, b) of a grid (log-spaced along an axis whose box spans two decades, 0 included
+when the box starts there) f_obj is evaluated at ``--i-values`` integral gains spread over the
+box and the best is kept. The figure marks the grid optimum, the paper's optimum and initial
+gains; the local minima are the grid points below all their neighbours. Writes
+``landscape_<task>.json`` and ``.png`` into ``--out``; ``--markdown`` assembles every task's
+JSON there into one page. A randomized task is mapped at its nominal wall (``wide``'s).
 """
 
 from __future__ import annotations
@@ -25,16 +25,21 @@ from envs import TASKS, get_task
 from envs.tasks import Task, task_objective
 from experiments.task_optimum import check_optimum
 
-#: An axis is logarithmic when its box spans this ratio or more (and starts above 0).
+#: An axis is logarithmic when its box spans this ratio or more; a box from 0 spans every
+#: ratio, so it gets 0 itself and a log grid from hi / FLOOR.
 DECADES = 100.0
+FLOOR = 300.0
 
 
 def axis(lo: float, hi: float, n: int) -> tuple[np.ndarray, bool]:
     """Grid values of one gain and whether the axis is logarithmic.
 
-    A box from lo > 0 spanning two decades or more is sampled log-uniformly; any other
-    (including one from 0, so that the bound itself is on the grid) uniformly.
+    A box from lo > 0 spanning two decades or more is sampled log-uniformly; a box from 0 as
+    [0, geomspace(hi / FLOOR, hi)] (a narrow valley near 0, such as the paper's soft corner at
+    k = 0.37 N/m, is on the grid, and so is the bound); any other uniformly.
     """
+    if lo == 0 and hi > 0:
+        return np.concatenate([[0.0], np.geomspace(hi / FLOOR, hi, n - 1)]), True
     if lo > 0 and hi / lo >= DECADES:
         return np.geomspace(lo, hi, n), True
     return np.linspace(lo, hi, n), False
@@ -88,13 +93,17 @@ def plot(result: dict, path: Path) -> None:
 
     ks, bs = np.array(result["k"]), np.array(result["b"])
     f = np.array(result["f_obj"])
-    fig, ax = plt.subplots(figsize=(5.2, 4.0), dpi=90)
+    fig, ax = plt.subplots(figsize=(5.2, 4.4), dpi=90)
     mesh = ax.pcolormesh(bs, ks, np.log10(np.where(np.isfinite(f), f, np.nan)), shading="nearest")
     fig.colorbar(mesh, ax=ax, label="log10 f_obj (best i)")
-    if result["log_k"]:
-        ax.set_yscale("log")
-    if result["log_b"]:
-        ax.set_xscale("log")
+    for values, is_log, set_scale in (
+        (ks, result["log_k"], ax.set_yscale),
+        (bs, result["log_b"], ax.set_xscale),
+    ):
+        if is_log and values[0] == 0:
+            set_scale("symlog", linthresh=values[1], linscale=0.5)
+        elif is_log:
+            set_scale("log")
     opt = result["optimum"]
     ax.plot(opt["gains"][1], opt["gains"][0], "w*", ms=14, mec="k", label="optimum (grid)")
     for m in result["local_minima"][1:]:
@@ -107,7 +116,7 @@ def plot(result: dict, path: Path) -> None:
     ax.set_xlabel("b [N s/m]")
     ax.set_ylabel("k [N/m]")
     ax.set_title(f"task {result['task']}")
-    ax.legend(loc="lower right", fontsize=7)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -14,8 +14,10 @@ def test_axis_is_log_only_for_a_box_spanning_decades_from_above_zero():
     ks, log = landscape.axis(10.0, 3000.0, 5)
     assert log and ks[0] == 10.0 and ks[-1] == pytest.approx(3000.0)
     np.testing.assert_allclose(np.diff(np.log(ks)), np.log(300.0) / 4)
-    bs, log = landscape.axis(0.0, 200.0, 5)
-    assert not log and bs.tolist() == [0.0, 50.0, 100.0, 150.0, 200.0]
+    bs, log = landscape.axis(0.0, 30.0, 5)
+    assert log and bs[0] == 0.0 and bs[1] == pytest.approx(0.1) and bs[-1] == pytest.approx(30.0)
+    mid, log = landscape.axis(5.0, 30.0, 6)
+    assert not log and mid.tolist() == [5.0, 10.0, 15.0, 20.0, 25.0, 30.0]
 
 
 def test_tiny_map_of_the_paper_task(tmp_path):
