@@ -14,23 +14,14 @@ from __future__ import annotations
 
 import argparse
 import platform
-import time
 
 import mujoco
 import numpy as np
+from rollout import best_of  # benchmarks/rollout.py (this folder is sys.path[0])
 
 from envs import TASKS, evaluate, get_task, make_model
 from envs.batch import _twin
 from envs.model import initial_state
-
-
-def best_of(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
