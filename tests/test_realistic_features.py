@@ -1,0 +1,23 @@
+"""experiments.realistic_features: every row is a valid real-arm scenario; the CLI's flags."""
+
+import subprocess
+import sys
+
+from envs import get_task
+from experiments import realistic_features
+
+
+def test_every_row_builds_a_scenario_with_one_change():
+    wide = get_task("wide").scenario
+    for label, fields in realistic_features.ROWS:
+        scenario = wide.replace(**fields)
+        assert scenario.measured_arm == any(k != "friction" for k in fields), label
+
+
+def test_bad_gains_flag_exits_2():
+    out = subprocess.run(
+        [sys.executable, "-m", "experiments.realistic_features", "--gains", "1", "2"],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 2 and "--gains" in out.stderr
