@@ -39,19 +39,17 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-import bees
 from controllers.exceptions import InvalidParameterError
 from controllers.paper import (
     F_OBJ_INITIAL,
     F_OBJ_OPTIMUM,
-    GAIN_BOUNDS,
     PAPER_INITIAL,
     PAPER_OPTIMUM,
-    TABLE1,
 )
-from envs import Scenario, evaluate
+from envs import Scenario, evaluate, get_task
 from envs.objective import integrand
 from experiments.io import write_atomic
+from experiments.tuning import tune_gains
 
 PAPER_RATIO = F_OBJ_OPTIMUM / F_OBJ_INITIAL
 T1_MODES: tuple[str, ...] = ("detected", "scheduled")
@@ -332,15 +330,7 @@ def run_reading(reading: Reading, bees_evals: int, seed: int, threads: int | Non
                 def fun(gains: np.ndarray, col: int = col) -> np.ndarray:
                     return twin_values(reading, np.atleast_2d(gains))[col]
 
-                res = bees.minimize(
-                    fun,
-                    GAIN_BOUNDS,
-                    x0=PAPER_INITIAL.as_array(),
-                    **TABLE1,
-                    max_evals=budget,
-                    seed=seed,
-                    vectorized=True,
-                )
+                res = tune_gains(get_task("paper"), budget, seed=seed, objective=fun)
                 out[f"{key}_optimum"] = res.x.tolist()
                 out[f"{key}_f"] = float(res.fun)
                 out[f"{key}_nfev"] = int(res.nfev)
@@ -349,15 +339,7 @@ def run_reading(reading: Reading, bees_evals: int, seed: int, threads: int | Non
         f = fun(paper)
         out.update(f_initial=float(f[0]), f_optimum=float(f[1]))
         if reading.bees and bees_evals > 0:
-            res = bees.minimize(
-                fun,
-                GAIN_BOUNDS,
-                x0=PAPER_INITIAL.as_array(),
-                **TABLE1,
-                max_evals=bees_evals,
-                seed=seed,
-                vectorized=True,
-            )
+            res = tune_gains(get_task("paper"), bees_evals, seed=seed, objective=fun)
             out.update(own_optimum=res.x.tolist(), own_f=float(res.fun), own_nfev=int(res.nfev))
     out["seconds"] = round(time.perf_counter() - t0, 2)
     return _finite_json(out)

@@ -19,10 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-import bees
-from controllers.paper import TABLE1
 from envs import TASKS, evaluate, get_task
-from envs.tasks import task_objective
+from experiments.tuning import tune_gains
 
 
 def check_optimum(task_name: str, gains: np.ndarray, threads: int | None = None) -> dict:
@@ -85,15 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(out, indent=2))
         return 0
     start = time.perf_counter()
-    result = bees.minimize(
-        lambda x: task_objective(task, x, threads=args.threads),
-        task.bounds,
-        x0=task.x0.as_array(),
-        vectorized=True,
-        max_evals=args.evals,
-        seed=args.seed,
-        **TABLE1,
-    )
+    result = tune_gains(task, args.evals, seed=args.seed, threads=args.threads)
     out = check_optimum(args.task, result.x, args.threads)
     out.update(evaluations=int(result.nfev), seconds=time.perf_counter() - start)
     out["command"] = f"python -m experiments.task_optimum --task {args.task} --evals {args.evals}"

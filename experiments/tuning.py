@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 import bees
 from controllers.paper import TABLE1
 from envs.tasks import Task, task_objective
@@ -18,13 +20,15 @@ def tune_gains(
     threads: int | None = None,
     callback: Callable[[bees.BeesResult], Any] | None = None,
     state: dict | None = None,
+    objective: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> bees.BeesResult:
     """Minimises the task's f_obj over its box from its initial gains ``task.x0``.
 
-    ``callback`` and ``state`` are those of ``bees.minimize`` (checkpoints and resuming).
+    ``callback`` and ``state`` are those of ``bees.minimize`` (checkpoints and resuming);
+    ``objective`` scores a batch of gains (N, 3) another way (default: the task's f_obj).
     """
     return bees.minimize(
-        lambda x: task_objective(task, x, threads=threads),
+        objective or (lambda x: task_objective(task, x, threads=threads)),
         task.bounds,
         x0=task.x0.as_array(),
         **TABLE1,
