@@ -1,7 +1,7 @@
 """Argument checks shared by :class:`bees.BeesAlgorithm` and :func:`bees.minimize`.
 
-Every check raises :class:`BeesValueError` (a :class:`ValueError`) whose message names the
-parameter, the allowed range and the value received.
+Every check raises :class:`bees.exceptions.BeesValueError` (a :class:`ValueError`) whose
+message names the parameter, the allowed range and the value received.
 """
 
 from __future__ import annotations
@@ -12,9 +12,7 @@ from typing import Any
 
 import numpy as np
 
-
-class BeesValueError(ValueError):
-    """An argument of the Bees Algorithm is outside its allowed range."""
+from bees.exceptions import BeesValueError
 
 
 def check_int(name: str, value: Any, *, low: int, high: int | None = None) -> int:
@@ -131,21 +129,29 @@ def check_colony(n: Any, m: Any, e: Any, nep: Any, nsp: Any) -> tuple[int, int, 
     return n, m, e, nep, nsp
 
 
-def check_shrink(shrink: Any) -> float:
-    """Check ``0 < shrink <= 1`` (1 disables neighbourhood shrinking)."""
+def check_shrink(shrink: Any) -> float | str:
+    """Check ``0 < shrink <= 1`` (1 disables neighbourhood shrinking) or ``"auto"``."""
+    if isinstance(shrink, str) and shrink == "auto":
+        return "auto"
     try:
         value = float(shrink)
     except (TypeError, ValueError):
-        raise BeesValueError(f"shrink must be a number in (0, 1], got {shrink!r}") from None
+        raise BeesValueError(
+            f"shrink must be 'auto' or a number in (0, 1], got {shrink!r}"
+        ) from None
     if not 0.0 < value <= 1.0:
-        raise BeesValueError(f"shrink must be a number in (0, 1], got {shrink!r}")
+        raise BeesValueError(f"shrink must be 'auto' or a number in (0, 1], got {shrink!r}")
     return value
 
 
-def check_stlim(stlim: Any) -> int | None:
-    """Check ``stlim >= 1`` or ``None`` (``None`` disables site abandonment)."""
+def check_stlim(stlim: Any) -> int | str | None:
+    """Check ``stlim >= 1``, ``"auto"`` or ``None`` (``None`` disables site abandonment)."""
     if stlim is None:
         return None
+    if isinstance(stlim, str) and stlim == "auto":
+        return "auto"
+    if isinstance(stlim, str):
+        raise BeesValueError(f"stlim must be 'auto', None or an integer >= 1, got {stlim!r}")
     return check_int("stlim", stlim, low=1)
 
 

@@ -30,24 +30,18 @@ ranges (the paper's gains span [0, 30] and [0, 5]); ``ngh_mode="absolute"`` take
 (a scalar or one value per dimension) as the half-width itself. A site found by a scout
 starts with the initial half-width; a site that moves keeps its current (shrunk) one.
 
-**Defaults for shrink and stlim** (``DEFAULT_SHRINK = 0.95``, ``DEFAULT_STLIM = 30``).
-Measured with ``python benchmarks/bees_benchmark.py --sweep`` and a finer 20-seed grid
-(Table 1 colony; budgets 10 000 evaluations for Sphere-6 and the 2-D problems, 100 000 for
-Rastrigin-10/Ackley-10; success = best value within 1e-3 of the optimum):
-
-* no shrinking (``shrink=1``, the 2006 algorithm): only Martin & Gaddy is solved reliably
-  (10 seeds: Sphere-6 0/10, Rosenbrock <= 2/10, Goldstein-Price <= 2/10, Ackley-10 0/10);
-* fast shrinking (``shrink <= 0.8``) converges quickest on easy bowls but fails Rosenbrock
-  (0-5/10) and Ackley-10 (0-9/10);
-* ``shrink = 0.95`` with ``stlim`` in {20, 30} solved all six non-Rastrigin problems in
-  20/20 seeds (120/120); ``stlim = 30`` needed the fewest evaluations of those (medians:
-  Sphere-6 2752, Rosenbrock 1999, Goldstein-Price 1960, Branin 1176, Martin & Gaddy 535,
-  Ackley-10 8558). A small ``stlim`` with slow shrinking abandons sites before their patch
-  has shrunk (``shrink=0.95, stlim=3..10``: Sphere-6 0-10/10), so keep ``shrink**stlim``
-  well below 1. No setting solved Rastrigin-10 to 1e-3 within 100 000 evaluations.
-
-The tables are in benchmarks/README.md, section "Bees Algorithm". ``stlim=None`` disables
-abandonment, ``shrink=1`` disables shrinking.
+**Defaults for shrink and stlim** (``DEFAULT_SHRINK = DEFAULT_STLIM = "auto"``): both follow
+the evaluation budget (``budget``; :func:`bees.minimize` passes its ``max_evals``), see
+:mod:`bees.schedule`: the patch must be able to shrink by 1e-4 within a quarter of the
+budget's cycles, and a site is abandoned once its patch has shrunk tenfold without an
+improvement. At 5 000 evaluations of the Table 1 colony that is ``shrink ~ 0.79, stlim = 10``;
+from about 30 000 evaluations on, ``shrink = 0.95, stlim = 45``. The fixed defaults of
+earlier versions (0.95 and 30) were tuned at 10^4-10^5 evaluations on :mod:`bees.problems`
+and failed at small budgets (Ackley-3 at 5 000 evaluations: 1/10 runs within 1e-3). The
+evidence for the rule (BBOB, ``benchmarks/bbob.py``, and the standard functions of
+``benchmarks/bees_benchmark.py --standard``) is in ``docs/bbob.md`` and
+``benchmarks/README.md``. Numbers still work: ``stlim=None`` disables abandonment,
+``shrink=1`` disables shrinking.
 
 **Non-finite values.** NaN, +inf and -inf returned by the objective are all treated as +inf:
 they rank worst and never become the best-so-far.
@@ -65,23 +59,25 @@ from typing import Any, Literal
 import numpy as np
 
 from bees._validation import (
-    BeesValueError,
     as_pairs,
     check_bounds,
     check_colony,
     check_ngh,
+    check_optional_int,
     check_shrink,
     check_stlim,
     check_x0,
 )
+from bees.exceptions import BeesValueError
+from bees.schedule import DEFAULT_EVALS_PER_DIM, auto_shrink, auto_stlim
 
 __all__ = ["DEFAULT_SHRINK", "DEFAULT_STLIM", "BeesAlgorithm"]
 
-DEFAULT_SHRINK = 0.95
-"""Default patch shrink factor per non-improving cycle (see the module docstring)."""
+DEFAULT_SHRINK = "auto"
+"""Default patch shrink factor: derived from the budget (:func:`bees.schedule.auto_shrink`)."""
 
-DEFAULT_STLIM = 30
-"""Default number of non-improving cycles after which a site is abandoned."""
+DEFAULT_STLIM = "auto"
+"""Default abandonment limit: derived from the shrink factor (:func:`bees.schedule.auto_stlim`)."""
 
 _STATE_VERSION = 1
 _INF = np.inf
@@ -152,9 +148,11 @@ class BeesAlgorithm:
             value per dimension.
         ngh_mode: ``"relative"`` (default) or ``"absolute"``.
         shrink: Factor in ``(0, 1]`` applied to a patch whose cycle brought no improvement
-            (``1`` disables shrinking).
-        stlim: Non-improving cycles after which a site is abandoned (``>= 1``), or ``None``
-            to disable abandonment.
+            (``1`` disables shrinking), or ``"auto"`` (default): derived from ``budget``.
+        stlim: Non-improving cycles after which a site is abandoned (``>= 1``), ``None``
+            to disable abandonment, or ``"auto"`` (default): derived from the shrink factor.
+        budget: The number of evaluations the run is expected to last (``>= 1``); only
+            ``shrink="auto"`` uses it. ``None`` assumes ``10_000 * d``.
         seed: ``None``, an int, or a ``numpy.random.Generator`` (used directly). All
             randomness comes from ``np.random.default_rng(seed)``.
 
@@ -182,9 +180,10 @@ class BeesAlgorithm:
         nsp: int = 3,
         ngh: float | Any = 0.1,
         ngh_mode: Literal["relative", "absolute"] = "relative",
-        shrink: float = DEFAULT_SHRINK,
-        stlim: int | None = DEFAULT_STLIM,
+        shrink: float | str = DEFAULT_SHRINK,
+        stlim: int | str | None = DEFAULT_STLIM,
         seed: int | np.random.Generator | None = None,
+        budget: int | None = None,
     ) -> None:
         self._lower, self._upper = check_bounds(bounds)
         self._x0 = check_x0(x0, self._lower, self._upper)
@@ -192,10 +191,12 @@ class BeesAlgorithm:
         self._ngh_arg = np.asarray(ngh, dtype=float) if np.ndim(ngh) else ngh
         self._hw0 = check_ngh(ngh, ngh_mode, self._lower, self._upper)
         self.ngh_mode = ngh_mode
-        self.shrink = check_shrink(shrink)
-        self.stlim = check_stlim(stlim)
+        self._shrink_arg = check_shrink(shrink)
+        self._stlim_arg = check_stlim(stlim)
+        self.budget = check_optional_int("budget", budget, low=1)
         self._rng = _make_rng(seed)
         self._setup()
+        self.shrink, self.stlim = self._resolve_schedule()
         # Mutable state.
         d, m = self.dim, self.m
         self._x = np.empty((m, d))
@@ -229,6 +230,17 @@ class BeesAlgorithm:
         self._hi_ext[m] = self._upper
         self._ar_e = np.arange(e)
         self._ar_r = np.arange(m - e)
+
+    def _resolve_schedule(self) -> tuple[float, int | None]:
+        """The shrink factor and abandonment limit in force ("auto" resolved)."""
+        shrink = self._shrink_arg
+        if shrink == "auto":
+            budget = self.budget if self.budget is not None else DEFAULT_EVALS_PER_DIM * self.dim
+            shrink = auto_shrink(max(budget - self.n, 0) // self._batch)
+        stlim = self._stlim_arg
+        if stlim == "auto":
+            stlim = auto_stlim(float(shrink))
+        return float(shrink), stlim
 
     # ------------------------------------------------------------------ properties
     @property
@@ -454,8 +466,9 @@ class BeesAlgorithm:
                 "nsp": self.nsp,
                 "ngh": ngh.tolist() if isinstance(ngh, np.ndarray) else float(ngh),
                 "ngh_mode": self.ngh_mode,
-                "shrink": self.shrink,
-                "stlim": self.stlim,
+                "shrink": self._shrink_arg,
+                "stlim": self._stlim_arg,
+                "budget": self.budget,
             },
             "rng": {
                 "bit_generator": type(self._rng.bit_generator).__name__,
@@ -503,6 +516,7 @@ class BeesAlgorithm:
                 shrink=p["shrink"],
                 stlim=p["stlim"],
                 seed=np.random.Generator(bitgen),
+                budget=p.get("budget"),
             )
             m, d = opt.m, opt.dim
             opt._started = bool(state["started"])

@@ -11,14 +11,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from bees._validation import BeesValueError, check_bounds, check_int, check_real, same_bounds
+from bees._validation import check_bounds, check_colony, check_int, check_real, same_bounds
 from bees.algorithm import DEFAULT_SHRINK, DEFAULT_STLIM, BeesAlgorithm
+from bees.exceptions import BeesValueError
 from bees.result import BeesResult, Status
+from bees.schedule import DEFAULT_EVALS_PER_DIM
 
 __all__ = ["DEFAULT_EVALS_PER_DIM", "minimize"]
-
-DEFAULT_EVALS_PER_DIM = 10_000
-"""Without ``max_evals`` and ``max_iter`` the budget is ``10_000 * d`` evaluations."""
 
 
 def _evaluator(
@@ -72,8 +71,8 @@ def minimize(
     nsp: int = 3,
     ngh: float | Any = 0.1,
     ngh_mode: Literal["relative", "absolute"] = "relative",
-    shrink: float = DEFAULT_SHRINK,
-    stlim: int | None = DEFAULT_STLIM,
+    shrink: float | str = DEFAULT_SHRINK,
+    stlim: int | str | None = DEFAULT_STLIM,
     max_evals: int | None = None,
     max_iter: int | None = None,
     target: float | None = None,
@@ -100,11 +99,15 @@ def minimize(
         ngh: Initial patch half-width, a fraction of each dimension's range (or absolute
             units with ``ngh_mode="absolute"``).
         ngh_mode: ``"relative"`` or ``"absolute"``.
-        shrink: Patch shrink factor in ``(0, 1]`` after a non-improving cycle (1 = off).
-        stlim: Cycles without improvement before a site is abandoned; ``None`` = never.
+        shrink: Patch shrink factor in ``(0, 1]`` after a non-improving cycle (1 = off), or
+            ``"auto"`` (default): derived from the budget (:mod:`bees.schedule`).
+        stlim: Cycles without improvement before a site is abandoned; ``None`` = never;
+            ``"auto"`` (default): the failures that shrink a patch tenfold.
         max_evals: Evaluation budget (``>= 1``), never exceeded: the last cycle is cut to fit.
         max_iter: Maximum number of foraging cycles after the initial population (``>= 0``).
             Without ``max_evals`` and ``max_iter``, ``max_evals = 10_000 * d``.
+            ``shrink="auto"`` plans for ``max_evals`` when it is given, else for the
+            evaluations ``max_iter`` cycles take; a resumed run keeps the plan of its state.
         target: Stop as soon as the best value is ``<= target``.
         seed: ``None``, an int or a ``numpy.random.Generator``.
         vectorized: Whether ``fun`` evaluates a batch per call.
@@ -134,7 +137,13 @@ def minimize(
         >>> bool(abs(res.fun - bees.problems.BRANIN.f_opt) < 1e-3)
         True
     """
+    max_evals = None if max_evals is None else check_int("max_evals", max_evals, low=1)
+    max_iter = None if max_iter is None else check_int("max_iter", max_iter, low=0)
     if state is None:
+        budget = max_evals
+        if budget is None and max_iter is not None:  # the budget "auto" shrinking plans for
+            n_, m_, e_, nep_, nsp_ = check_colony(n, m, e, nep, nsp)
+            budget = n_ + max_iter * (e_ * nep_ + (m_ - e_) * nsp_ + (n_ - m_))
         alg = BeesAlgorithm(
             bounds,
             x0=x0,
@@ -148,14 +157,13 @@ def minimize(
             shrink=shrink,
             stlim=stlim,
             seed=seed,
+            budget=budget,
         )
     else:
         alg = BeesAlgorithm.from_state(state)
         lower, upper = check_bounds(bounds)
         if not same_bounds(state["params"]["bounds"], lower, upper):
             raise BeesValueError("bounds must equal the bounds stored in state")
-    max_evals = None if max_evals is None else check_int("max_evals", max_evals, low=1)
-    max_iter = None if max_iter is None else check_int("max_iter", max_iter, low=0)
     if max_evals is None and max_iter is None:
         max_evals = DEFAULT_EVALS_PER_DIM * alg.dim
     target = None if target is None else check_real("target", target)

@@ -21,14 +21,19 @@ __all__ = [
     "RASTRIGIN_10",
     "ROSENBROCK_2",
     "SPHERE_6",
+    "STANDARD",
     "Problem",
     "ackley",
     "branin",
     "goldstein_price",
+    "griewank",
+    "levy",
     "martin_gaddy",
     "rastrigin",
     "rosenbrock",
+    "schwefel",
     "sphere",
+    "styblinski_tang",
 ]
 
 
@@ -90,6 +95,34 @@ def ackley(x: Any) -> Any:
     return -20.0 * np.exp(-0.2 * r) - np.exp(c) + 20.0 + np.e
 
 
+def griewank(x: Any) -> Any:
+    """Griewank: ``1 + sum(x_i^2) / 4000 - prod(cos(x_i / sqrt(i)))``; minimum 0 at the origin."""
+    x = np.asarray(x, dtype=float)
+    i = np.sqrt(np.arange(1, x.shape[-1] + 1))
+    return 1.0 + np.sum(x * x, axis=-1) / 4000.0 - np.prod(np.cos(x / i), axis=-1)
+
+
+def schwefel(x: Any) -> Any:
+    """Schwefel 2.26: ``418.9829 d - sum(x_i sin(sqrt|x_i|))``; minimum ~0 at ``x_i = 420.9687``."""
+    x = np.asarray(x, dtype=float)
+    return 418.9828872724338 * x.shape[-1] - np.sum(x * np.sin(np.sqrt(np.abs(x))), axis=-1)
+
+
+def levy(x: Any) -> Any:
+    """Levy: minimum 0 at ``(1, ..., 1)`` (Surjanovic & Bingham's form, ``w = 1 + (x - 1) / 4``)."""
+    x = np.asarray(x, dtype=float)
+    w = 1.0 + (x - 1.0) / 4.0
+    w1, wd, wi = w[..., 0], w[..., -1], w[..., :-1]
+    inner = np.sum((wi - 1.0) ** 2 * (1.0 + 10.0 * np.sin(np.pi * wi + 1.0) ** 2), axis=-1)
+    return np.sin(np.pi * w1) ** 2 + inner + (wd - 1.0) ** 2 * (1.0 + np.sin(2.0 * np.pi * wd) ** 2)
+
+
+def styblinski_tang(x: Any) -> Any:
+    """Styblinski–Tang: ``sum(x_i^4 - 16 x_i^2 + 5 x_i) / 2``; minimum ``-39.166166 d``."""
+    x = np.asarray(x, dtype=float)
+    return 0.5 * np.sum(x**4 - 16.0 * x * x + 5.0 * x, axis=-1)
+
+
 @dataclass(frozen=True)
 class Problem:
     """A test function with its search box and known optimum.
@@ -147,3 +180,29 @@ PROBLEMS: dict[str, Problem] = {
     )
 }
 """All problems by name."""
+
+
+_ST_X = -2.903534027771178
+"""Styblinski–Tang's minimizer along every axis (root of 4x^3 - 32x + 5 = 0)."""
+
+STANDARD: dict[str, Problem] = {
+    p.name: p
+    for p in (
+        Problem("Ackley-3", ackley, _box(-32.768, 32.768, 3), 0.0, (0.0,) * 3),
+        Problem("Rastrigin-3", rastrigin, _box(-5.12, 5.12, 3), 0.0, (0.0,) * 3),
+        Problem("Rosenbrock-3", rosenbrock, _box(-5.0, 10.0, 3), 0.0, (1.0,) * 3),
+        Problem("Griewank-3", griewank, _box(-600.0, 600.0, 3), 0.0, (0.0,) * 3),
+        Problem("Schwefel-2", schwefel, _box(-500.0, 500.0, 2), 0.0, (420.9687463,) * 2),
+        Problem("Levy-3", levy, _box(-10.0, 10.0, 3), 0.0, (1.0,) * 3),
+        Problem(
+            "Styblinski-Tang-3",
+            styblinski_tang,
+            _box(-5.0, 5.0, 3),
+            float(3 * styblinski_tang(np.array([_ST_X]))),
+            (_ST_X,) * 3,
+        ),
+        Problem("Sphere-5", sphere, _box(-5.12, 5.12, 5), 0.0, (0.0,) * 5),
+    )
+}
+"""Standard low-dimensional functions beyond :data:`PROBLEMS` (used to check the defaults
+at a small budget: ``benchmarks/bees_benchmark.py --standard``)."""

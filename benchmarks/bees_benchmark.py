@@ -2,14 +2,20 @@
 
 Compares, over several seeds and at the same evaluation budget per problem:
 
-* ``bees`` with the paper defaults (Pham et al. 2006, Table 1, plus the shrink/stlim
-  defaults) and with the best settings found by ``--sweep``,
+* ``bees`` with the paper defaults (Pham et al. 2006, Table 1, plus the budget-adaptive
+  shrink/stlim defaults of :mod:`bees.schedule`), with the fixed shrink/stlim it had before
+  (0.95, 30) and with the best colony found by ``--colony-sweep``,
 * ``scipy.optimize.differential_evolution`` (``polish=False``, ``tol=0``: all of the budget
   goes to DE itself),
 * CMA-ES (``cma`` package, sigma0 = 0.3 * range, started uniformly at random in the box),
 * uniform random search,
 * the PyPI package ``bees-algorithm`` (GPL; only imported here, inside a function) with the
-  Table 1 colony mapped onto its parameters and with its own defaults.
+  Table 1 colony mapped onto its parameters (its own shrink and stlim: x0.8, 10) and with
+  all of its own defaults.
+
+``--standard`` runs the same optimizers on :data:`bees.problems.STANDARD` (Ackley-3,
+Rastrigin-3, Rosenbrock-3, Griewank-3, Schwefel-2, Levy-3, Styblinski-Tang-3, Sphere-5) at
+5 000 evaluations: the check of issue 11 (success = within 1e-3 of the optimum).
 
 Every objective is wrapped in a counter that sees every evaluation, so "evaluations to
 1e-3" (the first evaluation whose value is within 1e-3 of the optimum) and the budget cut
@@ -20,6 +26,7 @@ Usage::
 
     python benchmarks/bees_benchmark.py              # full run, 10 seeds
     python benchmarks/bees_benchmark.py --quick      # small budgets, 3 seeds
+    python benchmarks/bees_benchmark.py --standard --jobs 2        # 5000 evals, STANDARD
     python benchmarks/bees_benchmark.py --seeds 20 --jobs 2
     python benchmarks/bees_benchmark.py --sweep --jobs 2             # shrink x stlim grid
     python benchmarks/bees_benchmark.py --fine-sweep --seeds 20 --jobs 2
@@ -45,12 +52,21 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import bees
-from bees.problems import PROBLEMS, Problem
+from bees.problems import PROBLEMS, STANDARD, Problem
+from controllers.paper import TABLE1
 
 TOL = 1e-3
 
-PAPER = {"n": 10, "m": 7, "e": 4, "nep": 5, "nsp": 3, "ngh": 0.1}
+PAPER: dict[str, Any] = dict(TABLE1)
 """Pham et al. (2006), Table 1; shrink/stlim take the bees defaults."""
+
+OLD_FIXED: dict[str, Any] = {**PAPER, "shrink": 0.95, "stlim": 30}
+"""Table 1 with the fixed shrink/stlim defaults bees had before issue 11."""
+
+SUITES: dict[str, dict[str, Problem]] = {"classic": PROBLEMS, "standard": STANDARD}
+
+STANDARD_BUDGET = 5000
+"""Evaluations per run for ``--standard`` (issue 11's check)."""
 
 TUNED = {"n": 6, "m": 4, "e": 2, "nep": 6, "nsp": 3, "ngh": 0.1}
 """Best single setting of ``--colony-sweep`` (all solvable problems, fewest evaluations)."""
@@ -162,17 +178,15 @@ def _pypi_parameters(paper: bool) -> tuple[Any, float]:
         return BeesParameters(), 1.0
     # Table 1 colony: n - m = 3 extra scouts, m = 7 sites, e = 4 elite, nep = 5, nsp = 3.
     # bees-algorithm's ngh is a fraction of the full width (+-ngh/2 * range): 0.2 == our 0.1.
-    # Its shrink_factor is the fraction removed: 1 - 0.8 = 0.2 == our default shrink 0.8.
+    # Shrink and stlim stay the package's own (shrink_factor=0.2, i.e. x0.8; stlim 10).
     params = BeesParameters(
-        n_scouts=3,
-        n_sites=7,
-        n_elite_sites=4,
-        n_foragers_elite=5,
-        n_foragers_site=3,
-        stagnation_limit=bees.DEFAULT_STLIM,
-        shrink_factor=1.0 - bees.DEFAULT_SHRINK,
+        n_scouts=PAPER["n"] - PAPER["m"],
+        n_sites=PAPER["m"],
+        n_elite_sites=PAPER["e"],
+        n_foragers_elite=PAPER["nep"],
+        n_foragers_site=PAPER["nsp"],
     )
-    return params, 0.2
+    return params, 2 * PAPER["ngh"]
 
 
 def run_pypi(paper: bool) -> Callable[[Problem, int, int, Counter], None]:
@@ -197,6 +211,7 @@ def run_pypi(paper: bool) -> Callable[[Problem, int, int, Counter], None]:
 def optimizers(with_pypi: bool) -> dict[str, Callable[[Problem, int, int, Counter], None]]:
     table: dict[str, Callable[[Problem, int, int, Counter], None]] = {
         "bees (paper defaults)": run_bees(PAPER),
+        "bees (old fixed 0.95/30)": run_bees(OLD_FIXED),
     }
     if TUNED != PAPER:
         table["bees (tuned)"] = run_bees(TUNED)
@@ -212,8 +227,10 @@ def optimizers(with_pypi: bool) -> dict[str, Callable[[Problem, int, int, Counte
 # ---------------------------------------------------------------------------- running
 
 
-def budget_for(problem: Problem, quick: bool) -> int:
-    """Evaluation budget of a problem: 10 000 (2-D, Sphere-6) or 100 000 (10-D)."""
+def budget_for(problem: Problem, quick: bool, suite: str = "classic") -> int:
+    """Evaluation budget: 10 000 (2-D, Sphere-6) or 100 000 (10-D); 5000 for ``standard``."""
+    if suite == "standard":
+        return STANDARD_BUDGET
     base = 10_000 if problem.dim <= 6 else 100_000
     return base // 5 if quick else base
 
@@ -226,9 +243,9 @@ class Cell:
     median_error: float
 
 
-def _one(job: tuple[str, str, int, int, bool]) -> tuple[str, str, int, float, int | None]:
-    opt_name, prob_name, budget, seed, with_pypi = job
-    problem = PROBLEMS[prob_name]
+def _one(job: tuple[str, str, int, int, bool, str]) -> tuple[str, str, int, float, int | None]:
+    opt_name, prob_name, budget, seed, with_pypi, suite = job
+    problem = SUITES[suite][prob_name]
     counter = Counter(problem, budget)
     optimizers(with_pypi)[opt_name](problem, budget, seed, counter)
     assert counter.nfev <= budget
@@ -254,12 +271,15 @@ def _run_all(fn: Any, work: list, jobs: int) -> list:
         return list(pool.map(fn, work, chunksize=4))
 
 
-def compare(seeds: int, quick: bool, jobs: int, with_pypi: bool) -> dict[tuple[str, str], Cell]:
+def compare(
+    seeds: int, quick: bool, jobs: int, with_pypi: bool, suite: str = "classic"
+) -> dict[tuple[str, str], Cell]:
     names = list(optimizers(with_pypi))
+    problems = SUITES[suite]
     work = [
-        (o, p, budget_for(PROBLEMS[p], quick), s, with_pypi)
+        (o, p, budget_for(problems[p], quick, suite), s, with_pypi, suite)
         for o in names
-        for p in PROBLEMS
+        for p in problems
         for s in range(seeds)
     ]
     results = _run_all(_one, work, jobs)
@@ -269,18 +289,30 @@ def compare(seeds: int, quick: bool, jobs: int, with_pypi: bool) -> dict[tuple[s
     return {k: _summarise(v) for k, v in cells.items()}
 
 
-def print_table(cells: dict[tuple[str, str], Cell], quick: bool) -> None:
+def print_table(cells: dict[tuple[str, str], Cell], quick: bool, suite: str = "classic") -> None:
     names = list(dict.fromkeys(o for o, _ in cells))
     print("| problem (budget) | optimizer | success | median evals to 1e-3 | median f - f* |")
     print("|---|---|---|---|---|")
-    for p, problem in PROBLEMS.items():
+    for p, problem in SUITES[suite].items():
         for o in names:
             c = cells[(o, p)]
             evals = "—" if np.isnan(c.evals_to_tol) else f"{c.evals_to_tol:.0f}"
             print(
-                f"| {p} ({budget_for(problem, quick)}) | {o} | {c.success}/{c.runs} | "
+                f"| {p} ({budget_for(problem, quick, suite)}) | {o} | {c.success}/{c.runs} | "
                 f"{evals} | {c.median_error:.3g} |"
             )
+
+
+def print_success_matrix(cells: dict[tuple[str, str], Cell], suite: str) -> None:
+    """One row per optimizer: successes per problem and in total."""
+    names = list(dict.fromkeys(o for o, _ in cells))
+    problems = list(SUITES[suite])
+    print("\n| optimizer | " + " | ".join(problems) + " | total |")
+    print("|---|" + "---|" * (len(problems) + 1))
+    for o in names:
+        row = [cells[(o, p)].success for p in problems]
+        runs = sum(cells[(o, p)].runs for p in problems)
+        print(f"| {o} | " + " | ".join(map(str, row)) + f" | {sum(row)}/{runs} |")
 
 
 def overhead(evals: int, with_pypi: bool, repeats: int = 3) -> None:
@@ -377,7 +409,7 @@ def fine_configs() -> list[dict[str, Any]]:
 
 
 def colony_configs() -> list[dict[str, Any]]:
-    base = {"shrink": bees.DEFAULT_SHRINK, "stlim": bees.DEFAULT_STLIM}
+    base: dict[str, Any] = {"shrink": bees.DEFAULT_SHRINK, "stlim": bees.DEFAULT_STLIM}
     return [
         {**PAPER, **base},
         {**PAPER, **base, "ngh": 0.05},
@@ -399,6 +431,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--sweep", action="store_true", help="shrink x stlim sweep only")
     parser.add_argument("--fine-sweep", action="store_true", help="finer shrink x stlim grid")
     parser.add_argument("--colony-sweep", action="store_true", help="colony-size sweep only")
+    parser.add_argument(
+        "--standard",
+        action="store_true",
+        help=f"bees.problems.STANDARD at {STANDARD_BUDGET} evaluations (issue 11's check)",
+    )
     args = parser.parse_args(argv)
     seeds = args.seeds if args.seeds is not None else (3 if args.quick else 10)
     print(f"# bees benchmark: seeds={seeds} quick={args.quick} numpy={np.__version__}")
@@ -423,6 +460,12 @@ def main(argv: list[str] | None = None) -> None:
             )
             with_pypi = False
     t = time.perf_counter()
+    if args.standard:
+        cells = compare(seeds, args.quick, args.jobs, with_pypi, suite="standard")
+        print_table(cells, args.quick, suite="standard")
+        print_success_matrix(cells, "standard")
+        print(f"\ntotal time: {time.perf_counter() - t:.0f} s")
+        return
     cells = compare(seeds, args.quick, args.jobs, with_pypi)
     print_table(cells, args.quick)
     overhead(100_000 if args.quick else 1_000_000, with_pypi)

@@ -86,7 +86,7 @@ def test_same_seed_same_result_and_generator_seed() -> None:
 
 def test_minimize_matches_a_hand_written_ask_tell_loop() -> None:
     res = bees.minimize(sphere, BOUNDS, max_iter=20, seed=9, vectorized=True)
-    opt = BeesAlgorithm(BOUNDS, seed=9)
+    opt = BeesAlgorithm(BOUNDS, seed=9, budget=10 + 20 * 32)  # the budget max_iter implies
     for _ in range(21):
         x = opt.ask()
         opt.tell(x, sphere(x))
@@ -150,7 +150,11 @@ def test_callback_gets_snapshots_and_can_stop() -> None:
 
 def test_resume_from_state_is_bit_identical() -> None:
     full = bees.minimize(BRANIN, BRANIN.bounds, max_evals=2000, seed=5, vectorized=True)
-    part = bees.minimize(BRANIN, BRANIN.bounds, max_iter=20, seed=5, vectorized=True)
+    # The first leg knows the whole budget (shrink="auto" plans for max_evals) and stops early.
+    part = bees.minimize(
+        BRANIN, BRANIN.bounds, max_evals=2000, max_iter=20, seed=5, vectorized=True
+    )
+    assert part.nit == 20
     state = json.loads(json.dumps(part.state_dict()))
     rest = bees.minimize(BRANIN, BRANIN.bounds, max_evals=2000, state=state, vectorized=True)
     np.testing.assert_array_equal(rest.x, full.x)

@@ -29,6 +29,14 @@ def test_bad_bounds(bounds) -> None:
         BeesAlgorithm(bounds)
 
 
+def test_the_error_is_public_and_a_value_error() -> None:
+    from bees.exceptions import BeesValueError as Public
+
+    assert Public is BeesValueError
+    assert issubclass(BeesValueError, ValueError)
+    assert "BeesValueError" in bees.__all__
+
+
 def test_bounds_message_names_the_offending_pair() -> None:
     with pytest.raises(BeesValueError, match=r"bounds\[1\] must satisfy low < high"):
         BeesAlgorithm([(0.0, 1.0), (3.0, 2.0)])
@@ -59,10 +67,13 @@ def test_bounds_object_with_lb_ub() -> None:
         ({"ngh": [0.1, 0.1, 0.1]}, r"ngh must be a number > 0 or a sequence of 2"),
         ({"ngh": "x"}, r"ngh must be"),
         ({"ngh_mode": "percent"}, r"ngh_mode must be 'relative' or 'absolute'"),
-        ({"shrink": 0.0}, r"shrink must be a number in \(0, 1\]"),
-        ({"shrink": 1.5}, r"shrink must be a number in \(0, 1\]"),
-        ({"shrink": None}, r"shrink must be a number in \(0, 1\]"),
+        ({"shrink": 0.0}, r"shrink must be 'auto' or a number in \(0, 1\]"),
+        ({"shrink": 1.5}, r"shrink must be 'auto' or a number in \(0, 1\]"),
+        ({"shrink": None}, r"shrink must be 'auto' or a number in \(0, 1\]"),
+        ({"shrink": "fast"}, r"shrink must be 'auto' or a number in \(0, 1\]"),
         ({"stlim": 0}, r"stlim must be an integer >= 1"),
+        ({"stlim": "never"}, r"stlim must be 'auto', None or an integer >= 1"),
+        ({"budget": 0}, r"budget must be an integer >= 1"),
         ({"x0": [0.0]}, r"x0 must have length 2"),
         ({"x0": [2.0, 0.0]}, r"x0\[0\] must lie in bounds\[0\] = \[-1.0, 1.0\]"),
         ({"x0": [0.0, np.nan]}, r"x0 must be finite"),
