@@ -1,0 +1,330 @@
+"""The optimizer league: every (task, optimizer, seed) run as one Ray task, streamed to disk.
+
+    python -m experiments.league --tasks paper,wide \\
+        --optimizers bees,bees-pypi,cmaes,de,tpe,random \\
+        --seeds 5 --evals 1000 --out runs/league [--address RAY_ADDRESS | --no-ray]
+
+Each run minimises the task's f_obj over its gain box with ``experiments.optimizers`` (every
+optimizer cold-started in the box: the peer Bees packages take no start point, so none gets the
+task's ``x0``), rollouts through ``envs.evaluate`` with ``threads=1``. With Ray, each run is a
+task with ``num_cpus=1`` (one run per core); ``--address`` joins a running cluster, otherwise a
+local Ray instance starts on this machine's cores (``--workers``). ``--no-ray`` runs the same
+function in this process, one run after another: a run depends only on (task, optimizer, seed,
+budget), so both give the same numbers (tests/test_league.py checks it).
+
+Results: ``OUT/results.jsonl``, one line per finished run (``experiments.league_results``:
+one atomic write per line). A rerun with the same OUT skips the runs already there, so a
+killed driver loses only the runs in flight. At the end the report (``OUT/report.md``: median
+[IQR] best f_obj, evaluations to within 1 % of the best known f_obj, success rate) and one
+convergence figure per task (``OUT/convergence_<task>.png``) are written from the file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import socket
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controllers.exceptions import InvalidParameterError, UnknownNameError
+from envs import TASKS, Task, evaluate, get_task
+from experiments.league_results import RESULTS_NAME, ResultsFile
+from experiments.optimizers import OPTIMIZERS, SETTINGS, run_optimizer
+
+__all__ = ["DEFAULT_OPTIMIZERS", "Job", "main", "make_jobs", "run_job", "run_league"]
+
+DEFAULT_OPTIMIZERS: tuple[str, ...] = ("bees", "bees-pypi", "cmaes", "de", "tpe", "random")
+
+#: The package behind each optimizer, whose version each record carries.
+_PACKAGE = {
+    "bees": "impedance2r",
+    "bees-pypi": "bees-algorithm",
+    "niapy-bees": "niapy",
+    "mealpy-bees": "mealpy",
+    "cmaes": "cma",
+    "de": "scipy",
+    "tpe": "optuna",
+    "random": "numpy",
+}
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of the league: an optimizer on a task with a seed and a budget."""
+
+    task: str
+    optimizer: str
+    seed: int
+    evals: int
+
+    @property
+    def key(self) -> tuple[str, str, int, int]:
+        return (self.task, self.optimizer, self.seed, self.evals)
+
+
+def make_jobs(tasks: Sequence[str], optimizers: Sequence[str], seeds: int, evals: int) -> list[Job]:
+    """Every (task, optimizer, seed) with the budget, validated before anything runs.
+
+    Raises:
+        UnknownNameError: a task or optimizer name that does not exist (lists the names).
+        InvalidParameterError: seeds or evals below 1.
+    """
+    for name in optimizers:
+        if name not in OPTIMIZERS:
+            raise UnknownNameError("optimizer", name, OPTIMIZERS)
+    for name in tasks:
+        get_task(name)  # raises UnknownNameError listing envs.TASKS
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise InvalidParameterError("seeds", seeds, "an int >= 1")
+    if isinstance(evals, bool) or not isinstance(evals, int) or evals < 1:
+        raise InvalidParameterError("evals", evals, "an int >= 1")
+    return [Job(t, o, s, evals) for t in tasks for o in optimizers for s in range(seeds)]
+
+
+def task_objective(task: Task, threads: int = 1) -> Callable[[np.ndarray], np.ndarray]:
+    """f_obj of a batch of gains on ``task`` (the mean over its noise seeds if it has some)."""
+    if not task.noise_seeds:
+        return lambda x: evaluate(x, task.scenario, feedforward=task.feedforward, threads=threads)
+
+    def noisy(x: np.ndarray) -> np.ndarray:
+        runs = [
+            evaluate(x, task.scenario, feedforward=task.feedforward, threads=threads, seed=s)
+            for s in task.noise_seeds
+        ]
+        return np.mean(runs, axis=0)
+
+    return noisy
+
+
+def _version(package: str) -> str | None:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _git_commit() -> str | None:
+    import subprocess
+
+    try:
+        done = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout.strip() or None
+
+
+def run_job(job: Job, task: Task, node_id: str = "local") -> dict[str, Any]:
+    """Runs one job in this process and returns its record (one line of results.jsonl)."""
+    start = time.perf_counter()
+    out = run_optimizer(
+        job.optimizer,
+        task_objective(task, threads=1),
+        task.bounds,
+        max_evals=job.evals,
+        seed=job.seed,
+        vectorized=True,
+    )
+    versions = {
+        "python": platform.python_version(),
+        "numpy": _version("numpy"),
+        "mujoco": _version("mujoco-core") or _version("mujoco"),
+        job.optimizer: _version(_PACKAGE[job.optimizer]),
+        "impedance2r_commit": _git_commit(),
+    }
+    if job.optimizer == "bees":
+        import bees
+
+        # The defaults bees.minimize ran with beyond Table 1 (they are the package's to choose).
+        versions["bees_defaults"] = {
+            "shrink": getattr(bees, "DEFAULT_SHRINK", None),
+            "stlim": getattr(bees, "DEFAULT_STLIM", None),
+        }
+    if node_id != "local":
+        versions["ray"] = _version("ray")
+    return {
+        **asdict(job),
+        "best_f": out.best_f,
+        "best_x": out.best_x.tolist(),
+        "evaluations": out.evaluations,
+        "history": [list(h) for h in out.history],
+        "wall_s": round(time.perf_counter() - start, 3),
+        "node_id": node_id,
+        "host": socket.gethostname(),
+        "pid": os.getpid(),
+        "settings": SETTINGS[job.optimizer],
+        "versions": versions,
+    }
+
+
+def _ray_job(job: Job, task: Task) -> dict[str, Any]:
+    import ray
+
+    return run_job(job, task, node_id=ray.get_runtime_context().get_node_id())
+
+
+def _init_ray(address: str | None, workers: int | None) -> None:
+    import ray
+
+    if address:
+        ray.init(address=address, log_to_driver=False)
+    else:
+        ray.init(
+            num_cpus=workers or os.cpu_count() or 1,
+            include_dashboard=False,
+            log_to_driver=False,
+            # Runs return a few kB: a small object store keeps a shared machine's memory free.
+            object_store_memory=200 * 2**20,
+        )
+
+
+def run_league(
+    jobs: Sequence[Job],
+    out: str | Path,
+    *,
+    tasks: Mapping[str, Task] | None = None,
+    use_ray: bool = True,
+    address: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+) -> list[dict[str, Any]]:
+    """Runs the jobs not yet in ``out/results.jsonl``, appending each record as it finishes.
+
+    Args:
+        jobs: from :func:`make_jobs`.
+        out: results folder.
+        tasks: task objects by name (default: ``envs.get_task``); tests pass short scenarios.
+        use_ray: one Ray task per job; False runs them here, one after another.
+        address: a Ray cluster to join (``ray start --head`` prints it); None starts a local one.
+        workers: CPUs of the local Ray instance (default: all cores); ignored with ``address``.
+        progress: show a tqdm bar.
+
+    Returns:
+        The records of ``jobs`` (earlier and new), in job order.
+    """
+    from tqdm import tqdm
+
+    lookup = dict(tasks) if tasks is not None else {j.task: get_task(j.task) for j in jobs}
+    results = ResultsFile(Path(out) / RESULTS_NAME)
+    results.repair()
+    done = {_key(r): r for r in results.records()}
+    pending = [j for j in jobs if j.key not in done]
+    bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), disable=not progress)
+    try:
+        if not use_ray:
+            for job in pending:
+                record = run_job(job, lookup[job.task])
+                results.append(record)
+                done[job.key] = record
+                bar.update()
+        elif pending:
+            import ray
+
+            _init_ray(address, workers)
+            try:
+                remote = ray.remote(num_cpus=1)(_ray_job)
+                refs = {remote.remote(j, lookup[j.task]): j for j in pending}
+                waiting = list(refs)
+                while waiting:
+                    ready, waiting = ray.wait(waiting, num_returns=1)
+                    record = ray.get(ready[0])
+                    results.append(record)
+                    done[refs[ready[0]].key] = record
+                    bar.update()
+            finally:
+                ray.shutdown()
+    finally:
+        bar.close()
+    return [done[j.key] for j in jobs]
+
+
+def _key(record: Mapping[str, Any]) -> tuple[str, str, int, int]:
+    return (record["task"], record["optimizer"], int(record["seed"]), int(record["evals"]))
+
+
+def _names(text: str) -> list[str]:
+    return [n.strip() for n in text.split(",") if n.strip()]
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an int") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is invalid: an int >= 1")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.league",
+        description="The optimizer league: each (task, optimizer, seed) run as one Ray task, "
+        "results streamed to OUT/results.jsonl (a rerun skips finished runs), then a report "
+        "and convergence figures.",
+    )
+    parser.add_argument(
+        "--tasks", default=",".join(TASKS), help=f"comma list of {', '.join(TASKS)}"
+    )
+    parser.add_argument(
+        "--optimizers",
+        default=",".join(DEFAULT_OPTIMIZERS),
+        help=f"comma list of {', '.join(OPTIMIZERS)} (default: %(default)s)",
+    )
+    parser.add_argument("--seeds", type=_positive, default=5, help="seeds 0..N-1 (default 5)")
+    parser.add_argument(
+        "--evals", type=_positive, default=1000, help="evaluations per run (default 1000)"
+    )
+    parser.add_argument("--out", type=Path, required=True, help="results folder")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--address", help="Ray cluster address to join (ray start --head)")
+    where.add_argument("--no-ray", action="store_true", help="run in this process, no Ray")
+    parser.add_argument(
+        "--workers", type=_positive, default=None, help="local Ray CPUs (default: all cores)"
+    )
+    parser.add_argument("--no-report", action="store_true", help="skip report and figures")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    tasks, optimizers = _names(args.tasks), _names(args.optimizers)
+    try:
+        make_jobs(tasks, [], 1, 1)
+    except UnknownNameError as err:
+        parser.error(f"--tasks: {err}")
+    try:
+        jobs = make_jobs(tasks, optimizers, args.seeds, args.evals)
+    except UnknownNameError as err:
+        parser.error(f"--optimizers: {err}")
+    records = run_league(
+        jobs, args.out, use_ray=not args.no_ray, address=args.address, workers=args.workers
+    )
+    if not args.no_report:
+        from experiments.league_report import write_report
+
+        command = "python -m experiments.league " + " ".join(sys.argv[1:] if argv is None else argv)
+        for path in write_report(records, args.out, tasks, optimizers, command=command):
+            print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
