@@ -29,6 +29,13 @@ def check_int(name: str, value: Any, *, low: int, high: int | None = None) -> in
     return number
 
 
+def check_bool(name: str, value: Any) -> bool:
+    """Return ``value`` if it is a bool, else raise :class:`BeesValueError`."""
+    if not isinstance(value, bool | np.bool_):
+        raise BeesValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
 def check_optional_int(name: str, value: Any, *, low: int) -> int | None:
     """Like :func:`check_int`, but ``None`` passes through unchanged."""
     return None if value is None else check_int(name, value, low=low)

@@ -9,8 +9,10 @@ The algorithm is the basic Bees Algorithm of Pham et al. (2006) with the two opt
    of those the *elite sites*.
 3. Each cycle, ``nep`` bees are recruited to every elite patch and ``nsp`` bees to every other
    selected patch; they are sampled uniformly in the patch, a box of half-width ``h`` around
-   the site intersected with the bounds (so every sample is inside the bounds). The remaining
-   ``n - m`` bees scout uniformly at random. All of a cycle's candidates form **one batch**.
+   the site, and clipped to the bounds (``clip=True``, the default, as the bees-algorithm
+   package does: a site near the boundary puts recruits exactly on it), or sampled in the
+   patch intersected with the bounds (``clip=False``). The remaining ``n - m`` bees scout
+   uniformly at random. All of a cycle's candidates form **one batch**.
 4. A site moves to the best bee of its patch only if that bee is strictly better.
    Otherwise (Pham & Castellani 2009) its patch shrinks, ``h <- shrink * h``, and its
    stagnation counter grows; after ``stlim`` cycles without improvement the site is abandoned:
@@ -32,10 +34,10 @@ starts with the initial half-width; a site that moves keeps its current (shrunk)
 
 **Defaults for shrink and stlim** (``DEFAULT_SHRINK = DEFAULT_STLIM = "auto"``): both follow
 the evaluation budget (``budget``; :func:`bees.minimize` passes its ``max_evals``), see
-:mod:`bees.schedule`: the patch must be able to shrink by 1e-4 within a quarter of the
+:mod:`bees.schedule`: the patch must be able to shrink by 1e-4 within half of the
 budget's cycles, and a site is abandoned once its patch has shrunk tenfold without an
-improvement. At 5 000 evaluations of the Table 1 colony that is ``shrink ~ 0.79, stlim = 10``;
-from about 30 000 evaluations on, ``shrink = 0.95, stlim = 45``. The fixed defaults of
+improvement. At 5 000 evaluations of the Table 1 colony that is ``shrink ~ 0.89, stlim = 20``;
+from about 19 000 evaluations on, ``shrink = 0.95, stlim = 45``. The fixed defaults of
 earlier versions (0.95 and 30) were tuned at 10^4-10^5 evaluations on :mod:`bees.problems`
 and failed at small budgets (Ackley-3 at 5 000 evaluations: 1/10 runs within 1e-3). The
 evidence for the rule (BBOB, ``benchmarks/bbob.py``, and the standard functions of
@@ -60,6 +62,7 @@ import numpy as np
 
 from bees._validation import (
     as_pairs,
+    check_bool,
     check_bounds,
     check_colony,
     check_ngh,
@@ -153,6 +156,14 @@ class BeesAlgorithm:
             to disable abandonment, or ``"auto"`` (default): derived from the shrink factor.
         budget: The number of evaluations the run is expected to last (``>= 1``); only
             ``shrink="auto"`` uses it. ``None`` assumes ``10_000 * d``.
+        clip: Sample recruits in the whole patch and clip them to the bounds (default; a
+            site on or near the boundary puts recruits exactly on it), or sample the patch
+            intersected with the box (``False``, the behaviour before issue 11).
+        n_init: Size of the first (random) population, ``>= m``; ``None`` means ``n``.
+        restart: What replaces an abandoned site: ``"scout"`` (it ranks worst, so this
+            cycle's random scouts take its place; Pham & Castellani 2009) or ``"recruits"``
+            (it keeps its rank and its recruits scout the whole box for one cycle, the best
+            of them becoming the fresh site; the bees-algorithm package's rule).
         seed: ``None``, an int, or a ``numpy.random.Generator`` (used directly). All
             randomness comes from ``np.random.default_rng(seed)``.
 
@@ -184,6 +195,9 @@ class BeesAlgorithm:
         stlim: int | str | None = DEFAULT_STLIM,
         seed: int | np.random.Generator | None = None,
         budget: int | None = None,
+        clip: bool = True,
+        n_init: int | None = None,
+        restart: Literal["scout", "recruits"] = "scout",
     ) -> None:
         self._lower, self._upper = check_bounds(bounds)
         self._x0 = check_x0(x0, self._lower, self._upper)
@@ -194,6 +208,12 @@ class BeesAlgorithm:
         self._shrink_arg = check_shrink(shrink)
         self._stlim_arg = check_stlim(stlim)
         self.budget = check_optional_int("budget", budget, low=1)
+        self.clip = check_bool("clip", clip)
+        if restart not in ("scout", "recruits"):
+            raise BeesValueError(f"restart must be 'scout' or 'recruits', got {restart!r}")
+        self.restart = restart
+        self._n_init_arg = check_optional_int("n_init", n_init, low=self.m)
+        self.n_init = self.n if n_init is None else self._n_init_arg
         self._rng = _make_rng(seed)
         self._setup()
         self.shrink, self.stlim = self._resolve_schedule()
@@ -236,7 +256,7 @@ class BeesAlgorithm:
         shrink = self._shrink_arg
         if shrink == "auto":
             budget = self.budget if self.budget is not None else DEFAULT_EVALS_PER_DIM * self.dim
-            shrink = auto_shrink(max(budget - self.n, 0) // self._batch)
+            shrink = auto_shrink(max(budget - self.n_init, 0) // self._batch)
         stlim = self._stlim_arg
         if stlim == "auto":
             stlim = auto_stlim(float(shrink))
@@ -313,13 +333,17 @@ class BeesAlgorithm:
         rng, lower, span = self._rng, self._lower, self._span
         if not self._started:
             if self._x0 is None:
-                return lower + rng.random((self.n, self.dim)) * span
-            rest = lower + rng.random((self.n - 1, self.dim)) * span
+                return lower + rng.random((self.n_init, self.dim)) * span
+            rest = lower + rng.random((self.n_init - 1, self.dim)) * span
             return np.concatenate([self._x0[None, :], rest])
         m = self.m
         lo, hi = self._lo_ext, self._hi_ext
-        np.maximum(self._x - self._hw, lower, out=lo[:m])
-        np.minimum(self._x + self._hw, self._upper, out=hi[:m])
+        if self.clip:  # the whole patch, clipped afterwards (bees-algorithm's convention)
+            np.subtract(self._x, self._hw, out=lo[:m])
+            np.add(self._x, self._hw, out=hi[:m])
+        else:  # the patch intersected with the box
+            np.maximum(self._x - self._hw, lower, out=lo[:m])
+            np.minimum(self._x + self._hw, self._upper, out=hi[:m])
         if self._any_scouting:
             lo[:m][self._scouting] = lower
             hi[:m][self._scouting] = self._upper
@@ -328,6 +352,8 @@ class BeesAlgorithm:
         x -= low
         x *= rng.random(x.shape)
         x += low
+        if self.clip:
+            return np.clip(x, lower, self._upper, out=x)
         # Rounding in low + u*(high-low) could land one ulp past the upper bound.
         return np.minimum(x, self._upper, out=x)
 
@@ -417,7 +443,8 @@ class BeesAlgorithm:
             if abandoned.any():
                 scouting |= abandoned
                 self._any_scouting = True
-                self._f[abandoned] = _INF
+                if self.restart == "scout":  # ranks worst: this cycle's scouts replace it
+                    self._f[abandoned] = _INF
                 self._stag[abandoned] = 0
         # Rank sites and this cycle's scouts together; the best m are the new sites.
         fs = f[nr:]
@@ -469,6 +496,9 @@ class BeesAlgorithm:
                 "shrink": self._shrink_arg,
                 "stlim": self._stlim_arg,
                 "budget": self.budget,
+                "clip": self.clip,
+                "n_init": self._n_init_arg,
+                "restart": self.restart,
             },
             "rng": {
                 "bit_generator": type(self._rng.bit_generator).__name__,
@@ -517,6 +547,9 @@ class BeesAlgorithm:
                 stlim=p["stlim"],
                 seed=np.random.Generator(bitgen),
                 budget=p.get("budget"),
+                clip=p.get("clip", False),
+                n_init=p.get("n_init"),
+                restart=p.get("restart", "scout"),
             )
             m, d = opt.m, opt.dim
             opt._started = bool(state["started"])

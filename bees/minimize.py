@@ -73,6 +73,9 @@ def minimize(
     ngh_mode: Literal["relative", "absolute"] = "relative",
     shrink: float | str = DEFAULT_SHRINK,
     stlim: int | str | None = DEFAULT_STLIM,
+    clip: bool = True,
+    n_init: int | None = None,
+    restart: Literal["scout", "recruits"] = "scout",
     max_evals: int | None = None,
     max_iter: int | None = None,
     target: float | None = None,
@@ -103,6 +106,11 @@ def minimize(
             ``"auto"`` (default): derived from the budget (:mod:`bees.schedule`).
         stlim: Cycles without improvement before a site is abandoned; ``None`` = never;
             ``"auto"`` (default): the failures that shrink a patch tenfold.
+        clip: Clip recruits of the whole patch to the bounds instead of sampling the patch
+            intersected with the box (see :class:`bees.BeesAlgorithm`).
+        n_init: Size of the first random population (``>= m``; ``None``: ``n``).
+        restart: What replaces an abandoned site, ``"scout"`` or ``"recruits"`` (see
+            :class:`bees.BeesAlgorithm`).
         max_evals: Evaluation budget (``>= 1``), never exceeded: the last cycle is cut to fit.
         max_iter: Maximum number of foraging cycles after the initial population (``>= 0``).
             Without ``max_evals`` and ``max_iter``, ``max_evals = 10_000 * d``.
@@ -143,7 +151,8 @@ def minimize(
         budget = max_evals
         if budget is None and max_iter is not None:  # the budget "auto" shrinking plans for
             n_, m_, e_, nep_, nsp_ = check_colony(n, m, e, nep, nsp)
-            budget = n_ + max_iter * (e_ * nep_ + (m_ - e_) * nsp_ + (n_ - m_))
+            first = n_ if n_init is None else n_init
+            budget = first + max_iter * (e_ * nep_ + (m_ - e_) * nsp_ + (n_ - m_))
         alg = BeesAlgorithm(
             bounds,
             x0=x0,
@@ -158,6 +167,9 @@ def minimize(
             stlim=stlim,
             seed=seed,
             budget=budget,
+            clip=clip,
+            n_init=n_init,
+            restart=restart,
         )
     else:
         alg = BeesAlgorithm.from_state(state)

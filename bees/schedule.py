@@ -14,10 +14,12 @@ Table 1 colony (32 per cycle) are only 155 cycles, so small budgets never conver
   ``stlim = ceil(ln(ABANDON_AT) / ln(shrink))``, so a site is dropped once its patch has
   shrunk tenfold without finding anything (``shrink = 1`` keeps every site: ``stlim=None``).
 
-At 5 000 evaluations (155 cycles) this gives ``shrink ~ 0.79, stlim = 10``, the PyPI
-``bees-algorithm`` defaults (x0.8, stlim 10); at 10^4 * d evaluations in 10-D it stops at
-the ``SHRINK_RANGE`` ceiling. The constants were chosen on BBOB (``benchmarks/bbob.py
---tune``); the evidence is in ``docs/bbob.md``.
+At 5 000 evaluations of the Table 1 colony (155 cycles) this gives ``shrink ~ 0.89,
+stlim = 20``; at 2 000 (62 cycles) ``0.74, 8``; from about 19 000 evaluations on it stops at
+the ``SHRINK_RANGE`` ceiling ``0.95, 45``. The constants were chosen on BBOB
+(``python benchmarks/bbob.py --tune``: instances 71-72, disjoint from the published 1-5) and
+checked on ``bees.problems.STANDARD`` at 5 000 evaluations; the evidence is in
+``docs/bbob.md`` and ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ to last ``10_000 * d`` evaluations, which is also ``bees.minimize``'s default bu
 REDUCTION = 1e-4
 """Factor by which a patch must be able to shrink within the cycles below."""
 
-SHRINK_CYCLES_FRACTION = 0.25
+SHRINK_CYCLES_FRACTION = 0.5
 """Fraction of the budget's cycles in which consecutive failures shrink a patch by REDUCTION."""
 
 SHRINK_RANGE = (0.5, 0.95)

@@ -6,29 +6,22 @@ and budgets (``budget = factor * d`` evaluations), one ``cocoex`` observer folde
 finished holds ``done.json`` and is skipped on a rerun (a killed run loses only its
 unfinished cells). Two worker processes at most.
 
-Solvers, each with its own defaults (``--help`` lists them):
+Solvers: the adapters of ``experiments.optimizers`` (one call, ``run_optimizer``, shared with
+the league; each peer with its own defaults, see ``experiments.optimizers.SETTINGS``):
+``bees`` (Table 1 colony, default budget-adaptive shrink/stlim), ``bees-pypi``
+(``bees-algorithm`` defaults), ``niapy-bees``, ``mealpy-bees`` (as shipped), ``cmaes`` (IPOP),
+``de`` (scipy defaults, ``polish=False``), ``random``. ``--tune`` adds the ``BEES_VARIANTS``.
 
-* ``bees``: this repository's ``bees.minimize``, Table 1 colony (controllers.paper.TABLE1),
-  default (budget-adaptive) ``shrink``/``stlim``;
-* ``bees-pypi``: the PyPI ``bees-algorithm`` package, ``BeesParameters()`` and its default
-  whole-box initial neighbourhood;
-* ``niapy-bees``: NiaPy's ``BeesAlgorithm()`` (defaults);
-* ``mealpy-bees``: mealpy's ``BeesA.OriginalBeesA()`` (defaults);
-* ``cmaes``: ``cma.fmin2``, x0 uniform in [-4, 4]^d, sigma0 = 2 (0.2 * range, the
-  authors' advice for bbob), IPOP restarts (``restarts=9, incpopsize=2``);
-* ``de``: ``scipy.optimize.differential_evolution`` defaults except ``vectorized=True``
-  (hence ``updating="deferred"``, for speed), restarted with a fresh seed while budget is
-  left (it stops by its own ``tol``; its default L-BFGS-B polish runs inside the budget);
-* ``random``: uniform random search in [-5, 5]^d.
-
-Every objective call goes through one counter that cuts the run at exactly ``budget``
-evaluations (or as soon as the final target f_opt + 1e-8 is hit, the COCO convention).
+The objective stops a run as soon as cocoex reports the final target f_opt + 1e-8 hit (the
+COCO convention); a solver that stops on its own with budget left (DE at its ``tol``) is
+restarted with a fresh seed, as in COCO's example experiment. Evaluations never exceed the
+budget (checked per run).
 
 Usage::
 
     python benchmarks/bbob.py --quick                 # smoke run, about a minute
-    python benchmarks/bbob.py --out runs/bbob         # the published run (see docs/bbob.md)
-    python benchmarks/bbob.py --out runs/bbob --report-only --docs docs   # table + figures
+    python benchmarks/bbob.py --out results/bbob         # the published run (see docs/bbob.md)
+    python benchmarks/bbob.py --out results/bbob --report-only --docs docs   # table + figures
 
 Requirements: ``pip install -r benchmarks/requirements-bbob.txt``.
 """
@@ -40,8 +33,7 @@ import json
 import shutil
 import sys
 import time
-import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
@@ -60,181 +52,64 @@ INSTANCES = (1, 2, 3, 4, 5)
 FUNCTIONS = tuple(range(1, 25))
 
 
-class BudgetExhausted(Exception):
-    """Raised by :class:`Counter` once the budget is spent or the final target is hit."""
-
-
-class Counter:
-    """Vectorized wrapper of a ``cocoex`` problem: counts, cuts at ``budget``, tracks the best.
-
-    ``counter(X)`` evaluates the rows of ``X`` (shape ``(N, d)`` or ``(d,)``) one by one; when
-    the budget runs out (or the final target is hit) mid-batch it evaluates the rows that fit,
-    then raises :class:`BudgetExhausted`.
-    """
-
-    def __init__(self, problem: Any, budget: int) -> None:
-        self.problem = problem
-        self.budget = int(budget)
-        self.nfev = 0
-        self.best = np.inf
-
-    def __call__(self, x: Any) -> np.ndarray:
-        x = np.atleast_2d(np.asarray(x, dtype=float))
-        out = np.empty(x.shape[0])
-        for i, row in enumerate(x):
-            if self.nfev >= self.budget or self.problem.final_target_hit:
-                raise BudgetExhausted
-            out[i] = self.problem(row)
-            self.nfev += 1
-        self.best = min(self.best, float(out.min()))
-        return out
-
-    def scalar(self, x: Any) -> float:
-        """One point, one value (for solvers that call the objective per point)."""
-        return float(self(np.asarray(x, dtype=float)[None, :])[0])
-
-
-# ---------------------------------------------------------------------------- solvers
-# Each takes (counter, lower, upper, seed) and runs until Counter raises BudgetExhausted.
-
-
-def run_bees(counter: Counter, lower: np.ndarray, upper: np.ndarray, seed: int) -> None:
-    import bees
-    from controllers.paper import TABLE1
-
-    bounds = list(zip(lower, upper, strict=True))
-    bees.minimize(counter, bounds, vectorized=True, max_evals=counter.budget, seed=seed, **TABLE1)
-
+SOLVERS: tuple[str, ...] = (
+    "bees",
+    "bees-pypi",
+    "niapy-bees",
+    "mealpy-bees",
+    "cmaes",
+    "de",
+    "random",
+)
+"""The solvers of issue 11 (experiments.optimizers adapters; its ``tpe`` is left out here)."""
 
 BEES_VARIANTS: dict[str, dict[str, Any]] = {
-    "bees-fixed-0.95-30": {"shrink": 0.95, "stlim": 30},  # the fixed defaults before issue 11
-    "bees-fixed-0.8-10": {"shrink": 0.8, "stlim": 10},  # bees-algorithm's shrink and stlim
-    "bees-auto": {},  # the shipped rule (bees.schedule), spelled out
-    "bees-frac-0.5": {"fraction": 0.5},
-    "bees-frac-0.125": {"fraction": 0.125},
-    "bees-reduction-1e-6": {"reduction": 1e-6},
-    "bees-abandon-0.03": {"abandon_at": 0.03},
-    "bees-cap-0.98": {"shrink_range": (0.5, 0.98)},
+    # The fixed defaults before issue 11, and bees-algorithm's shrink and stlim.
+    "bees-fixed-0.95-30": {"shrink": 0.95, "stlim": 30, "clip": False},
+    "bees-fixed-0.8-10": {"shrink": 0.8, "stlim": 10, "clip": False},
+    # bees.schedule's rule with other constants; clip/n_init/restart options.
+    "bees-frac-0.25": {"fraction": 0.25, "clip": False},
+    "bees-frac-0.5": {"fraction": 0.5, "clip": False},
+    "bees-frac-0.25-abandon-0.03": {"fraction": 0.25, "abandon_at": 0.03, "clip": False},
+    "bees-frac-0.25-clip": {"fraction": 0.25, "clip": True},
+    "bees-frac-0.25-init32": {"fraction": 0.25, "n_init": 32, "clip": False},
+    "bees-frac-0.5-clip": {"fraction": 0.5, "clip": True},  # = the shipped defaults
+    "bees-frac-0.5-clip-init32": {"fraction": 0.5, "clip": True, "n_init": 32},
+    "bees-frac-0.5-clip-ab0.2": {"fraction": 0.5, "clip": True, "abandon_at": 0.2},
+    "bees-frac-0.5-clip-ab0.3": {"fraction": 0.5, "clip": True, "abandon_at": 0.3},
+    "bees-frac-1-clip": {"fraction": 1.0, "clip": True},
+    "bees-frac-1-clip-ab0.2": {"fraction": 1.0, "clip": True, "abandon_at": 0.2},
+    "bees-frac-0.5-clip-rr": {"fraction": 0.5, "clip": True, "restart": "recruits"},
+    "bees-frac-1-clip-rr": {"fraction": 1.0, "clip": True, "restart": "recruits"},
+    "bees-frac-1-clip-rr-ab0.2": {
+        "fraction": 1.0,
+        "clip": True,
+        "restart": "recruits",
+        "abandon_at": 0.2,
+    },
 }
-"""Schedules compared by ``--tune`` (on instances disjoint from the published ones)."""
+"""Settings compared by ``--tune`` (on instances disjoint from the published ones): fixed
+shrink/stlim, or bees.schedule's rule with other constants (``fraction``, ``reduction``,
+``shrink_range``, ``abandon_at``), plus the ``clip`` and ``n_init`` options."""
+
+_SCHEDULE_KEYS = ("fraction", "reduction", "shrink_range", "abandon_at")
 
 
-def run_bees_variant(
-    name: str, counter: Counter, lower: np.ndarray, upper: np.ndarray, seed: int
-) -> None:
-    """``bees`` with the shrink/stlim of ``BEES_VARIANTS[name]`` passed explicitly."""
-    import bees
-    from bees.schedule import auto_shrink, auto_stlim
+def _variant(name: str, budget: int) -> dict[str, Any]:
+    """The ``bees.minimize`` keywords (explicit shrink/stlim) of ``BEES_VARIANTS[name]``."""
+    from bees.schedule import ABANDON_AT, auto_shrink, auto_stlim
     from controllers.paper import TABLE1
 
     spec = dict(BEES_VARIANTS[name])
+    rule = {k: spec.pop(k) for k in _SCHEDULE_KEYS if k in spec}
     if "shrink" not in spec:
-        abandon = spec.pop("abandon_at", bees.schedule.ABANDON_AT)
+        abandon = rule.pop("abandon_at", ABANDON_AT)
         t = TABLE1
         batch = t["e"] * t["nep"] + (t["m"] - t["e"]) * t["nsp"] + t["n"] - t["m"]
-        shrink = auto_shrink((counter.budget - t["n"]) // batch, **spec)
-        spec = {"shrink": shrink, "stlim": auto_stlim(shrink, abandon_at=abandon)}
-    bounds = list(zip(lower, upper, strict=True))
-    bees.minimize(
-        counter, bounds, vectorized=True, max_evals=counter.budget, seed=seed, **TABLE1, **spec
-    )
-
-
-def run_bees_pypi(counter: Counter, lower: np.ndarray, upper: np.ndarray, seed: int) -> None:
-    from bees_algorithm import BeesAlgorithm, SearchSpace
-
-    space = SearchSpace(lower=lower, upper=upper)  # default initial_ngh: the whole box
-    alg = BeesAlgorithm(counter, space, direction="minimize", vectorized=True, seed=seed)
-    while True:
-        alg.step()
-
-
-def run_niapy_bees(counter: Counter, lower: np.ndarray, upper: np.ndarray, seed: int) -> None:
-    from niapy.algorithms.basic import BeesAlgorithm
-    from niapy.problems import Problem
-    from niapy.task import Task
-
-    class Wrapped(Problem):
-        def _evaluate(self, x: np.ndarray) -> float:
-            return counter.scalar(x)
-
-    task = Task(Wrapped(lower.size, lower, upper), max_evals=counter.budget)
-    algo = BeesAlgorithm(seed=seed)
-    algo.run(task)  # in a worker process NiaPy stores exceptions instead of raising them
-    exc = getattr(algo, "exception", None)
-    if exc is not None and not isinstance(exc, BudgetExhausted):
-        raise exc
-    raise BudgetExhausted
-
-
-def run_mealpy_bees(counter: Counter, lower: np.ndarray, upper: np.ndarray, seed: int) -> None:
-    from mealpy import FloatVar
-    from mealpy.swarm_based.BeesA import OriginalBeesA
-
-    problem = {
-        "bounds": FloatVar(lb=lower.tolist(), ub=upper.tolist()),
-        "obj_func": counter.scalar,
-        "minmax": "min",
-        "log_to": None,
-    }
-    OriginalBeesA().solve(problem, termination={"max_fe": counter.budget}, seed=seed)
-    raise BudgetExhausted
-
-
-def run_cmaes(counter: Counter, lower: np.ndarray, upper: np.ndarray, seed: int) -> None:
-    import cma
-
-    rng = np.random.default_rng(seed)
-    x0 = rng.uniform(-4.0, 4.0, lower.size)
-    opts = {
-        "bounds": [lower.tolist(), upper.tolist()],
-        "maxfevals": counter.budget,
-        "verbose": -9,
-        "seed": seed + 1,
-    }
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        cma.fmin2(
-            None,
-            x0,
-            2.0,
-            opts,
-            restarts=9,
-            incpopsize=2,
-            parallel_objective=lambda xs: counter(np.array(xs)).tolist(),
-        )
-    while True:  # cma stopped (all restarts done) with budget left: spend it at random
-        counter(lower + rng.random((100, lower.size)) * (upper - lower))
-
-
-def run_de(counter: Counter, lower: np.ndarray, upper: np.ndarray, seed: int) -> None:
-    from scipy.optimize import differential_evolution
-
-    rng = np.random.default_rng(seed)
-    bounds = list(zip(lower, upper, strict=True))
-    while True:  # independent restarts while budget is left
-        # vectorized (which implies updating="deferred") only because scipy's per-point
-        # loop costs ~90 us an evaluation here; otherwise scipy's defaults.
-        differential_evolution(
-            lambda x: counter(x.T), bounds, rng=rng, vectorized=True, updating="deferred"
-        )
-
-
-def run_random(counter: Counter, lower: np.ndarray, upper: np.ndarray, seed: int) -> None:
-    rng = np.random.default_rng(seed)
-    while True:
-        counter(lower + rng.random((100, lower.size)) * (upper - lower))
-
-
-SOLVERS: dict[str, Callable[[Counter, np.ndarray, np.ndarray, int], None]] = {
-    "bees": run_bees,
-    "bees-pypi": run_bees_pypi,
-    "niapy-bees": run_niapy_bees,
-    "mealpy-bees": run_mealpy_bees,
-    "cmaes": run_cmaes,
-    "de": run_de,
-    "random": run_random,
-}
+        first = spec.get("n_init", t["n"])
+        shrink = auto_shrink((budget - first) // batch, **rule)
+        spec.update(shrink=shrink, stlim=auto_stlim(shrink, abandon_at=abandon))
+    return spec
 
 
 def run_seed(fid: int, iid: int, dim: int) -> int:
@@ -242,21 +117,53 @@ def run_seed(fid: int, iid: int, dim: int) -> int:
     return 100_000 * fid + 1000 * dim + iid
 
 
-def solve(solver: str, problem: Any, budget: int, seed: int) -> Counter:
-    """Run ``solver`` on one ``cocoex`` problem for ``budget`` evaluations; return the counter."""
-    counter = Counter(problem, budget)
-    lower = np.asarray(problem.lower_bounds, dtype=float)
-    upper = np.asarray(problem.upper_bounds, dtype=float)
-    try:
+def solve(solver: str, problem: Any, budget: int, seed: int) -> int:
+    """Run ``solver`` on one ``cocoex`` problem within ``budget`` evaluations.
+
+    The objective stops the run (``BudgetExhausted``) once cocoex reports the final target
+    f_opt + 1e-8 hit (the COCO convention); a solver that stops on its own with budget left
+    is restarted independently with the next seed, as in COCO's example experiment.
+
+    Returns:
+        The number of restarts (0 when the first run used the budget or hit the target).
+    """
+    import bees
+    from controllers.paper import TABLE1
+    from experiments.optimizers import BudgetExhausted, run_optimizer
+
+    box = np.c_[problem.lower_bounds, problem.upper_bounds].astype(float)
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        out = np.empty(x.shape[0])
+        for i, row in enumerate(x):
+            if problem.final_target_hit:
+                raise BudgetExhausted
+            out[i] = problem(row)
+        return out
+
+    restarts = -1
+    while problem.evaluations < budget and not problem.final_target_hit:
+        restarts += 1
+        left = budget - problem.evaluations
+        run = seed + 7919 * restarts
         if solver in BEES_VARIANTS:
-            run_bees_variant(solver, counter, lower, upper, seed)
+            try:
+                bees.minimize(
+                    fun,
+                    box,
+                    vectorized=True,
+                    max_evals=left,
+                    seed=run,
+                    **TABLE1,
+                    **_variant(solver, budget),
+                )
+            except BudgetExhausted:
+                pass
         else:
-            SOLVERS[solver](counter, lower, upper, seed)
-    except BudgetExhausted:
-        pass
-    if counter.nfev < budget and not problem.final_target_hit:
-        raise RuntimeError(f"{solver} stopped after {counter.nfev} of {budget} evaluations")
-    return counter
+            run_optimizer(solver, fun, box, max_evals=left, seed=run, vectorized=True)
+    if problem.evaluations > budget:
+        raise RuntimeError(f"{solver} spent {problem.evaluations} > {budget} evaluations")
+    return max(restarts, 0)
 
 
 # ---------------------------------------------------------------------------- cells
@@ -306,8 +213,17 @@ def run_cell(job: tuple[str, int, int, Sequence[int], Sequence[int], str]) -> di
     for problem in suite:
         problem.observe_with(observer)
         fid, iid = int(problem.id_function), int(problem.id_instance)
-        counter = solve(solver, problem, factor * dim, run_seed(fid, iid, dim))
-        runs.append({"f": fid, "i": iid, "nfev": counter.nfev, "best": counter.best})
+        restarts = solve(solver, problem, factor * dim, run_seed(fid, iid, dim))
+        runs.append(
+            {
+                "f": fid,
+                "i": iid,
+                "nfev": int(problem.evaluations),
+                "best": float(problem.best_observed_fvalue1),
+                "hit": bool(problem.final_target_hit),
+                "restarts": restarts,
+            }
+        )
         problem.free()
     del observer, suite
     tmp.rename(folder)
@@ -339,27 +255,28 @@ def solved_fraction(runs: Sequence[dict[str, Any]]) -> float:
 
 def run_all(
     out: Path,
-    solvers: Sequence[str],
-    factors: Sequence[int],
-    dims: Sequence[int],
+    cells: Sequence[tuple[str, int, int]],
     functions: Sequence[int],
     instances: Sequence[int],
     workers: int,
 ) -> list[dict[str, Any]]:
-    """Run every unfinished cell (``workers`` processes) and return all done records."""
+    """Run every unfinished (solver, factor, dim) cell on ``workers`` processes.
+
+    Cells run in the given order (the published run lists the cheap, complete matrix first),
+    so a run cut short leaves whole cells behind and a rerun resumes the rest.
+
+    Returns:
+        The done records of all ``cells`` (finished earlier or now).
+    """
     from tqdm import tqdm
 
     jobs, records = [], []
-    for factor in factors:
-        for dim in dims:
-            for solver in solvers:
-                done = cell_dir(out, solver, factor, dim) / "done.json"
-                if done.exists():
-                    records.append(json.loads(done.read_text()))
-                else:
-                    jobs.append((solver, factor, dim, tuple(functions), tuple(instances), str(out)))
-    # The biggest cells first, so the two workers finish together.
-    jobs.sort(key=lambda j: -j[1] * j[2])
+    for solver, factor, dim in cells:
+        done = cell_dir(out, solver, factor, dim) / "done.json"
+        if done.exists():
+            records.append(json.loads(done.read_text()))
+        else:
+            jobs.append((solver, factor, dim, tuple(functions), tuple(instances), str(out)))
     bar = tqdm(total=len(jobs), desc="bbob cells", unit="cell")
     if workers <= 1:
         for job in jobs:
@@ -367,7 +284,7 @@ def run_all(
             bar.update()
     else:
         with ProcessPoolExecutor(workers) as pool:
-            futures = {pool.submit(run_cell, job): job for job in jobs}
+            futures = [pool.submit(run_cell, job) for job in jobs]
             for fut in as_completed(futures):
                 rec = fut.result()
                 records.append(rec)
@@ -375,6 +292,16 @@ def run_all(
                 bar.update()
     bar.close()
     return records
+
+
+def parse_only(text: str) -> dict[tuple[int, int], list[str]]:
+    """``"10000x10=bees+bees-pypi,..."`` -> ``{(10000, 10): ["bees", "bees-pypi"]}``."""
+    only: dict[tuple[int, int], list[str]] = {}
+    for item in filter(None, text.split(",")):
+        cell, _, names = item.partition("=")
+        factor, _, dim = cell.partition("x")
+        only[(int(factor), int(dim))] = [n for n in names.split("+") if n]
+    return only
 
 
 def table(records: Sequence[dict[str, Any]], solvers: Sequence[str]) -> str:
@@ -438,24 +365,27 @@ def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0],
-        epilog="solvers: " + ", ".join(SOLVERS),
+        epilog="solvers: " + ", ".join(SOLVERS) + "; --tune variants: " + ", ".join(BEES_VARIANTS),
     )
-    parser.add_argument("--out", type=Path, default=Path("runs/bbob"), help="output folder")
+    parser.add_argument("--out", type=Path, default=Path("results/bbob"), help="output folder")
     parser.add_argument("--solvers", default=",".join(SOLVERS), help="comma-separated names")
+    parser.add_argument(
+        "--only",
+        default="",
+        help="solvers of chosen cells, e.g. 10000x10=bees+bees-pypi (FACTORxDIM=NAMES, "
+        "comma-separated; an empty NAMES leaves the cell out)",
+    )
     parser.add_argument("--dims", default="2,3,5,10", help="dimensions, e.g. 2,3,5")
     parser.add_argument("--factors", default="1000,10000", help="budgets as multiples of d")
     parser.add_argument("--functions", default="1-24", help="bbob function ids, e.g. 1-24")
     parser.add_argument("--instances", default="1-5", help="instance ids, e.g. 1-5")
-    parser.add_argument(
-        "--skip", default="", help="cells to leave out, e.g. 10000x10 (factor x dim), comma-sep"
-    )
     parser.add_argument("--workers", type=int, default=2, choices=(1, 2), help="processes")
     parser.add_argument("--quick", action="store_true", help="smoke run: d=2, f1,f15, i1, 100·d")
     parser.add_argument(
         "--tune",
         action="store_true",
         help="compare the bees schedules of BEES_VARIANTS and bees-pypi on instances 6-7 "
-        "(disjoint from the published 1-5), d=2,5, into OUT/tune",
+        "(ids 71, 72: disjoint from the published 1-5), d=2,5,10, into OUT/tune",
     )
     parser.add_argument("--report-only", action="store_true", help="no new runs: table/figures")
     parser.add_argument("--docs", type=Path, default=None, help="write figures under DOCS/bbob")
@@ -468,31 +398,36 @@ def main(argv: list[str] | None = None) -> None:
     functions, instances = _ints(args.functions), _ints(args.instances)
     if args.quick:
         dims, factors, functions, instances = [2], [100], [1, 15], [1]
-        if args.out == Path("runs/bbob"):
-            args.out = Path("runs/bbob-quick")
+        if args.out == Path("results/bbob"):
+            args.out = Path("results/bbob-quick")
+    only: dict[tuple[int, int], list[str]] = {}
     if args.tune:
         solvers = [*BEES_VARIANTS, "bees-pypi"]
-        dims, instances = [2, 5], [6, 7]
+        dims, instances = [2, 5, 10], [6, 7]
+        only = {(10000, 10): []}  # d=10 at 10^3 * d only (time)
         args.out = args.out / "tune"
-    skip = {tuple(map(int, s.split("x"))) for s in args.skip.split(",") if s}
+    try:
+        only.update(parse_only(args.only))
+    except ValueError:
+        parser.error(f"--only: expected FACTORxDIM=NAME+NAME,..., got {args.only!r}")
+    bad = sorted({n for names in only.values() for n in names} - set(solvers))
+    if bad:
+        parser.error(f"--only: {bad} not among --solvers")
+    # Budget by budget, dimension by dimension: the small cells first.
+    cells = [(s, f, d) for f in factors for d in dims for s in only.get((f, d), solvers)]
     t = time.perf_counter()
-    records = []
-    for factor in factors:
-        cell_dims = [d for d in dims if (factor, d) not in skip]
-        if args.report_only:
-            for d in cell_dims:
-                for s in solvers:
-                    done = cell_dir(args.out, s, factor, d) / "done.json"
-                    if done.exists():
-                        records.append(json.loads(done.read_text()))
-        elif cell_dims:
-            records += run_all(
-                args.out, solvers, [factor], cell_dims, functions, instances, args.workers
-            )
+    if args.report_only:
+        records = []
+        for s, f, d in cells:
+            done = cell_dir(args.out, s, f, d) / "done.json"
+            if done.exists():
+                records.append(json.loads(done.read_text()))
+    else:
+        records = run_all(args.out, cells, functions, instances, args.workers)
     print(
         f"\n# bbob: functions {args.functions if not args.quick else '1,15'}, "
-        f"instances {instances}, dims {dims}, budgets {factors} x d "
-        f"(skipped {sorted(skip) or 'none'})\n"
+        f"instances {instances}, dims {dims}, budgets {factors} x d, "
+        f"per-cell solvers {args.only or 'all'}\n"
     )
     print(table(records, solvers))
     if args.docs is not None:

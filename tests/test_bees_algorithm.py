@@ -29,6 +29,37 @@ def test_first_batch_is_n_scouts_with_x0_first() -> None:
     assert np.all((x >= opt.bounds[:, 0]) & (x <= opt.bounds[:, 1]))
 
 
+def test_n_init_sets_the_first_population() -> None:
+    opt = BeesAlgorithm(BOUNDS, x0=[1.0, 2.0], n_init=32, seed=0)
+    x = opt.ask()
+    assert x.shape == (32, 2)
+    np.testing.assert_array_equal(x[0], [1.0, 2.0])
+    opt.tell(x, sphere(x))
+    # The best m of the 32 become the sites.
+    np.testing.assert_array_equal(opt.sites[1], np.sort(sphere(x))[: opt.m])
+    assert opt.ask().shape == (32, 2) and opt.nfev == 32
+
+
+def test_clip_puts_recruits_of_a_boundary_site_on_the_bound() -> None:
+    # A linear slope: the optimum is the corner (5, 30). Clipped recruits land on the
+    # bounds exactly; sampling patch-and-box never does (with probability 1).
+    def slope(x: np.ndarray) -> np.ndarray:
+        return -x[:, 0] / 10.0 - x[:, 1] / 30.0
+
+    on_bound = {}
+    for clip in (True, False):
+        opt = BeesAlgorithm(BOUNDS, clip=clip, seed=2)
+        hits = 0
+        for _ in range(40):
+            x = _cycle(opt, slope)
+            assert np.all((x >= opt.bounds[:, 0]) & (x <= opt.bounds[:, 1]))
+            hits += int(np.sum(x[:, 0] == 5.0))
+        on_bound[clip] = hits
+        if clip:
+            np.testing.assert_array_equal(opt.best_x, [5.0, 30.0])
+    assert on_bound[True] > 0 and on_bound[False] == 0
+
+
 def test_paper_cycle_costs_32_evaluations() -> None:
     opt = BeesAlgorithm(BOUNDS, seed=0)
     assert opt.evals_per_cycle == 4 * 5 + 3 * 3 + 3 == 32
@@ -132,6 +163,26 @@ def test_abandoned_site_is_replaced_by_a_scout() -> None:
     np.testing.assert_allclose(hw, [[0.1]])
 
 
+def test_restart_recruits_keeps_the_slot_and_scouts_with_its_recruits() -> None:
+    opt = BeesAlgorithm(
+        [(0.0, 1.0)], n=2, m=1, e=1, nep=3, nsp=1, stlim=1, shrink=0.5, restart="recruits", seed=3
+    )
+    x = opt.ask()
+    opt.tell(x, np.array([0.0, 1.0]))
+    x = opt.ask()
+    opt.tell(x, np.array([5.0, 5.0, 5.0, 4.0]))  # abandoned; the scout (4.0) does not replace it
+    np.testing.assert_array_equal(opt.sites[1], [0.0])  # still ranked by its value
+    x = opt.ask()  # its 3 recruits now scout the whole box
+    opt.tell(x, np.array([8.0, 6.0, 7.0, 9.0]))
+    sx, sf, hw = opt.sites
+    np.testing.assert_array_equal(sx, x[1:2])  # the best recruit is the fresh site...
+    np.testing.assert_array_equal(sf, [6.0])  # ...even though worse than the abandoned one
+    np.testing.assert_allclose(hw, [[0.1]])  # with the initial patch
+    assert opt.best_f == 0.0
+    with pytest.raises(ValueError, match="restart must be 'scout' or 'recruits'"):
+        BeesAlgorithm([(0.0, 1.0)], restart="random")
+
+
 def test_more_abandoned_sites_than_scouts_rescout_their_slot() -> None:
     opt = BeesAlgorithm([(0.0, 1.0)], n=2, m=2, e=0, nep=1, nsp=3, stlim=1, seed=3)
     x = opt.ask()
@@ -183,7 +234,7 @@ def _run(opt: BeesAlgorithm, cycles: int) -> None:
 
 @pytest.mark.parametrize("pending", [False, True])
 def test_state_dict_json_round_trip_is_bit_identical(pending: bool) -> None:
-    kwargs = {"x0": [0.5, 3.0], "stlim": 3, "shrink": 0.7, "seed": 11}
+    kwargs = {"x0": [0.5, 3.0], "stlim": 3, "shrink": 0.7, "seed": 11, "clip": True, "n_init": 20}
     ref = BeesAlgorithm(BOUNDS, **kwargs)
     _run(ref, 60)
     opt = BeesAlgorithm(BOUNDS, **kwargs)
@@ -225,12 +276,15 @@ def test_generator_seed_is_used_directly() -> None:
 
 @settings(max_examples=30, deadline=None)
 @given(
+    clip=st.booleans(),
     d=st.integers(1, 5),
     data=st.data(),
     seed=st.integers(0, 2**32 - 1),
     colony=st.tuples(st.integers(1, 6), st.integers(1, 6), st.integers(1, 4), st.integers(1, 4)),
 )
-def test_samples_always_in_bounds(d: int, data: st.DataObject, seed: int, colony) -> None:
+def test_samples_always_in_bounds(
+    clip: bool, d: int, data: st.DataObject, seed: int, colony
+) -> None:
     lows = data.draw(st.lists(st.floats(-1e6, 1e6), min_size=d, max_size=d))
     widths = data.draw(st.lists(st.floats(1e-6, 1e6), min_size=d, max_size=d))
     bounds = [(lo, lo + w) for lo, w in zip(lows, widths, strict=True)]
@@ -240,7 +294,16 @@ def test_samples_always_in_bounds(d: int, data: st.DataObject, seed: int, colony
     extra, m, e, nep = colony
     ngh = data.draw(st.floats(1e-3, 2.0))
     opt = BeesAlgorithm(
-        bounds, n=m + extra - 1, m=m, e=min(e, m), nep=nep, nsp=2, ngh=ngh, stlim=2, seed=seed
+        bounds,
+        n=m + extra - 1,
+        m=m,
+        e=min(e, m),
+        nep=nep,
+        nsp=2,
+        ngh=ngh,
+        stlim=2,
+        seed=seed,
+        clip=clip,
     )
     for _ in range(6):
         x = opt.ask()

@@ -6,13 +6,23 @@ import numpy as np
 import pytest
 
 import bees
-from bees.problems import BRANIN, GOLDSTEIN_PRICE, MARTIN_GADDY, PROBLEMS, ROSENBROCK_2, SPHERE_6
+from bees.problems import (
+    BRANIN,
+    GOLDSTEIN_PRICE,
+    MARTIN_GADDY,
+    PROBLEMS,
+    ROSENBROCK_2,
+    SPHERE_6,
+    STANDARD,
+)
+
+ALL = {**PROBLEMS, **STANDARD}
 
 SOLVE_BUDGET = 10_000
 """Documented budget: every low-dimensional problem within 1e-3 in >= 9 of 10 seeds."""
 
 
-@pytest.mark.parametrize("problem", PROBLEMS.values(), ids=list(PROBLEMS))
+@pytest.mark.parametrize("problem", ALL.values(), ids=list(ALL))
 def test_known_optimum(problem) -> None:
     np.testing.assert_allclose(problem(np.array(problem.x_opt)), problem.f_opt, atol=1e-12)
     lower, upper = np.array(problem.bounds).T
@@ -51,3 +61,11 @@ def test_defaults_solve_standard_problems(problem) -> None:
         )
         solved += res.fun - problem.f_opt <= 1e-3
     assert solved >= 9, f"{problem.name}: {solved}/10 seeds within 1e-3"
+
+
+def test_standard_optima_are_local_minima() -> None:
+    # A step of 1e-3 along any axis from x_opt never goes lower: x_opt is where it is claimed.
+    for problem in STANDARD.values():
+        x = np.array(problem.x_opt)
+        steps = np.concatenate([np.eye(problem.dim), -np.eye(problem.dim)]) * 1e-3
+        assert np.all(problem(x + steps) >= problem(x) - 1e-12), problem.name

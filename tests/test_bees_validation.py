@@ -74,6 +74,8 @@ def test_bounds_object_with_lb_ub() -> None:
         ({"stlim": 0}, r"stlim must be an integer >= 1"),
         ({"stlim": "never"}, r"stlim must be 'auto', None or an integer >= 1"),
         ({"budget": 0}, r"budget must be an integer >= 1"),
+        ({"clip": 1}, r"clip must be True or False"),
+        ({"n_init": 6}, r"n_init must be an integer >= 7"),
         ({"x0": [0.0]}, r"x0 must have length 2"),
         ({"x0": [2.0, 0.0]}, r"x0\[0\] must lie in bounds\[0\] = \[-1.0, 1.0\]"),
         ({"x0": [0.0, np.nan]}, r"x0 must be finite"),
