@@ -87,6 +87,9 @@ BEES_VARIANTS: dict[str, dict[str, Any]] = {
         "restart": "recruits",
         "abandon_at": 0.2,
     },
+    # Not Table 1: bees-algorithm's default colony (10 scouts + 5 sites, 1 elite, 15/10
+    # foragers, whole-box patches) in our implementation, to separate colony from code.
+    "bees-pypi-colony": {"n": 15, "m": 5, "e": 1, "nep": 15, "nsp": 10, "ngh": 0.5},
 }
 """Settings compared by ``--tune`` (on instances disjoint from the published ones): fixed
 shrink/stlim, or bees.schedule's rule with other constants (``fraction``, ``reduction``,
@@ -96,15 +99,16 @@ _SCHEDULE_KEYS = ("fraction", "reduction", "shrink_range", "abandon_at")
 
 
 def _variant(name: str, budget: int) -> dict[str, Any]:
-    """The ``bees.minimize`` keywords (explicit shrink/stlim) of ``BEES_VARIANTS[name]``."""
+    """The ``bees.minimize`` keywords of ``BEES_VARIANTS[name]`` (Table 1 unless overridden,
+    explicit shrink/stlim)."""
     from bees.schedule import ABANDON_AT, auto_shrink, auto_stlim
     from controllers.paper import TABLE1
 
-    spec = dict(BEES_VARIANTS[name])
+    spec = {**TABLE1, **BEES_VARIANTS[name]}
     rule = {k: spec.pop(k) for k in _SCHEDULE_KEYS if k in spec}
     if "shrink" not in spec:
         abandon = rule.pop("abandon_at", ABANDON_AT)
-        t = TABLE1
+        t = spec
         batch = t["e"] * t["nep"] + (t["m"] - t["e"]) * t["nsp"] + t["n"] - t["m"]
         first = spec.get("n_init", t["n"])
         shrink = auto_shrink((budget - first) // batch, **rule)
@@ -128,7 +132,6 @@ def solve(solver: str, problem: Any, budget: int, seed: int) -> int:
         The number of restarts (0 when the first run used the budget or hit the target).
     """
     import bees
-    from controllers.paper import TABLE1
     from experiments.optimizers import BudgetExhausted, run_optimizer
 
     box = np.c_[problem.lower_bounds, problem.upper_bounds].astype(float)
@@ -149,13 +152,7 @@ def solve(solver: str, problem: Any, budget: int, seed: int) -> int:
         if solver in BEES_VARIANTS:
             try:
                 bees.minimize(
-                    fun,
-                    box,
-                    vectorized=True,
-                    max_evals=left,
-                    seed=run,
-                    **TABLE1,
-                    **_variant(solver, budget),
+                    fun, box, vectorized=True, max_evals=left, seed=run, **_variant(solver, budget)
                 )
             except BudgetExhausted:
                 pass
@@ -342,6 +339,7 @@ def figures(out: Path, docs: Path, solvers: Sequence[str], factors: Sequence[int
         if not folders:
             continue
         pp = out / f"ppdata_b{factor}"
+        shutil.rmtree(pp, ignore_errors=True)
         cocopp.main(["-o", str(pp), "--no-svg", *folders])
         for png in sorted(pp.rglob("pprldmany_*D_noiselessall.png")):
             dest = target / f"ecdf_b{factor}_{png.name.split('_')[1]}.png"

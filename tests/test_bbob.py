@@ -26,7 +26,7 @@ def _bbob():
 bbob = _bbob()
 
 
-@pytest.mark.parametrize("solver", ["bees", "random", "bees-auto-clip"])
+@pytest.mark.parametrize("solver", ["bees", "random", "bees-fixed-0.95-30", "bees-pypi-colony"])
 def test_one_cell_spends_exactly_the_budget(tmp_path: Path, solver: str) -> None:
     # Rastrigin (f15) in 2-D at 25 * d evaluations: nobody hits the final target, so every
     # run must use the whole budget, no more.
@@ -61,3 +61,15 @@ def test_cli_refuses_unknown_solver(capsys) -> None:
         bbob.main(["--solvers", "bees,nope"])
     assert exc.value.code == 2
     assert "nope" in capsys.readouterr().err
+
+
+def test_variants_spell_out_shrink_and_stlim() -> None:
+    from bees.schedule import auto_shrink, auto_stlim
+
+    default = bbob._variant("bees-frac-0.5-clip", 5000)
+    shrink = auto_shrink((5000 - 10) // 32)  # the shipped rule: the same numbers
+    assert default["shrink"] == shrink and default["stlim"] == auto_stlim(shrink)
+    assert default["n"] == 10 and default["clip"] is True
+    colony = bbob._variant("bees-pypi-colony", 5000)
+    assert (colony["n"], colony["m"], colony["nep"], colony["ngh"]) == (15, 5, 15, 0.5)
+    assert bbob._variant("bees-fixed-0.95-30", 5000)["stlim"] == 30
