@@ -9,8 +9,10 @@ The algorithm is the basic Bees Algorithm of Pham et al. (2006) with the two opt
    of those the *elite sites*.
 3. Each cycle, ``nep`` bees are recruited to every elite patch and ``nsp`` bees to every other
    selected patch; they are sampled uniformly in the patch, a box of half-width ``h`` around
-   the site intersected with the bounds (so every sample is inside the bounds). The remaining
-   ``n - m`` bees scout uniformly at random. All of a cycle's candidates form **one batch**.
+   the site, and clipped to the bounds (``clip=True``, the default, as the bees-algorithm
+   package does: a site near the boundary puts recruits exactly on it), or sampled in the
+   patch intersected with the bounds (``clip=False``). The remaining ``n - m`` bees scout
+   uniformly at random. All of a cycle's candidates form **one batch**.
 4. A site moves to the best bee of its patch only if that bee is strictly better.
    Otherwise (Pham & Castellani 2009) its patch shrinks, ``h <- shrink * h``, and its
    stagnation counter grows; after ``stlim`` cycles without improvement the site is abandoned:
@@ -30,24 +32,18 @@ ranges (the paper's gains span [0, 30] and [0, 5]); ``ngh_mode="absolute"`` take
 (a scalar or one value per dimension) as the half-width itself. A site found by a scout
 starts with the initial half-width; a site that moves keeps its current (shrunk) one.
 
-**Defaults for shrink and stlim** (``DEFAULT_SHRINK = 0.95``, ``DEFAULT_STLIM = 30``).
-Measured with ``python benchmarks/bees_benchmark.py --sweep`` and a finer 20-seed grid
-(Table 1 colony; budgets 10 000 evaluations for Sphere-6 and the 2-D problems, 100 000 for
-Rastrigin-10/Ackley-10; success = best value within 1e-3 of the optimum):
-
-* no shrinking (``shrink=1``, the 2006 algorithm): only Martin & Gaddy is solved reliably
-  (10 seeds: Sphere-6 0/10, Rosenbrock <= 2/10, Goldstein-Price <= 2/10, Ackley-10 0/10);
-* fast shrinking (``shrink <= 0.8``) converges quickest on easy bowls but fails Rosenbrock
-  (0-5/10) and Ackley-10 (0-9/10);
-* ``shrink = 0.95`` with ``stlim`` in {20, 30} solved all six non-Rastrigin problems in
-  20/20 seeds (120/120); ``stlim = 30`` needed the fewest evaluations of those (medians:
-  Sphere-6 2752, Rosenbrock 1999, Goldstein-Price 1960, Branin 1176, Martin & Gaddy 535,
-  Ackley-10 8558). A small ``stlim`` with slow shrinking abandons sites before their patch
-  has shrunk (``shrink=0.95, stlim=3..10``: Sphere-6 0-10/10), so keep ``shrink**stlim``
-  well below 1. No setting solved Rastrigin-10 to 1e-3 within 100 000 evaluations.
-
-The tables are in benchmarks/README.md, section "Bees Algorithm". ``stlim=None`` disables
-abandonment, ``shrink=1`` disables shrinking.
+**Defaults for shrink and stlim** (``DEFAULT_SHRINK = DEFAULT_STLIM = "auto"``): both follow
+the evaluation budget (``budget``; :func:`bees.minimize` passes its ``max_evals``), see
+:mod:`bees.schedule`: the patch must be able to shrink by 1e-4 within half of the
+budget's cycles, and a site is abandoned once its patch has shrunk tenfold without an
+improvement. At 5 000 evaluations of the Table 1 colony that is ``shrink ~ 0.89, stlim = 20``;
+from about 19 000 evaluations on, ``shrink = 0.95, stlim = 45``. The fixed defaults of
+earlier versions (0.95 and 30) were tuned at 10^4-10^5 evaluations on :mod:`bees.problems`
+and failed at small budgets (Ackley-3 at 5 000 evaluations: 1/10 runs within 1e-3). The
+evidence for the rule (BBOB, ``benchmarks/bbob.py``, and the standard functions of
+``benchmarks/bees_benchmark.py --standard``) is in ``docs/bbob.md`` and
+``benchmarks/README.md``. Numbers still work: ``stlim=None`` disables abandonment,
+``shrink=1`` disables shrinking.
 
 **Non-finite values.** NaN, +inf and -inf returned by the objective are all treated as +inf:
 they rank worst and never become the best-so-far.
@@ -65,23 +61,26 @@ from typing import Any, Literal
 import numpy as np
 
 from bees._validation import (
-    BeesValueError,
     as_pairs,
+    check_bool,
     check_bounds,
     check_colony,
     check_ngh,
+    check_optional_int,
     check_shrink,
     check_stlim,
     check_x0,
 )
+from bees.exceptions import BeesValueError
+from bees.schedule import DEFAULT_EVALS_PER_DIM, auto_shrink, auto_stlim
 
 __all__ = ["DEFAULT_SHRINK", "DEFAULT_STLIM", "BeesAlgorithm"]
 
-DEFAULT_SHRINK = 0.95
-"""Default patch shrink factor per non-improving cycle (see the module docstring)."""
+DEFAULT_SHRINK = "auto"
+"""Default patch shrink factor: derived from the budget (:func:`bees.schedule.auto_shrink`)."""
 
-DEFAULT_STLIM = 30
-"""Default number of non-improving cycles after which a site is abandoned."""
+DEFAULT_STLIM = "auto"
+"""Default abandonment limit: derived from the shrink factor (:func:`bees.schedule.auto_stlim`)."""
 
 _STATE_VERSION = 1
 _INF = np.inf
@@ -152,9 +151,19 @@ class BeesAlgorithm:
             value per dimension.
         ngh_mode: ``"relative"`` (default) or ``"absolute"``.
         shrink: Factor in ``(0, 1]`` applied to a patch whose cycle brought no improvement
-            (``1`` disables shrinking).
-        stlim: Non-improving cycles after which a site is abandoned (``>= 1``), or ``None``
-            to disable abandonment.
+            (``1`` disables shrinking), or ``"auto"`` (default): derived from ``budget``.
+        stlim: Non-improving cycles after which a site is abandoned (``>= 1``), ``None``
+            to disable abandonment, or ``"auto"`` (default): derived from the shrink factor.
+        budget: The number of evaluations the run is expected to last (``>= 1``); only
+            ``shrink="auto"`` uses it. ``None`` assumes ``10_000 * d``.
+        clip: Sample recruits in the whole patch and clip them to the bounds (default; a
+            site on or near the boundary puts recruits exactly on it), or sample the patch
+            intersected with the box (``False``, the behaviour before issue 11).
+        n_init: Size of the first (random) population, ``>= m``; ``None`` means ``n``.
+        restart: What replaces an abandoned site: ``"scout"`` (it ranks worst, so this
+            cycle's random scouts take its place; Pham & Castellani 2009) or ``"recruits"``
+            (it keeps its rank and its recruits scout the whole box for one cycle, the best
+            of them becoming the fresh site; the bees-algorithm package's rule).
         seed: ``None``, an int, or a ``numpy.random.Generator`` (used directly). All
             randomness comes from ``np.random.default_rng(seed)``.
 
@@ -182,9 +191,13 @@ class BeesAlgorithm:
         nsp: int = 3,
         ngh: float | Any = 0.1,
         ngh_mode: Literal["relative", "absolute"] = "relative",
-        shrink: float = DEFAULT_SHRINK,
-        stlim: int | None = DEFAULT_STLIM,
+        shrink: float | str = DEFAULT_SHRINK,
+        stlim: int | str | None = DEFAULT_STLIM,
         seed: int | np.random.Generator | None = None,
+        budget: int | None = None,
+        clip: bool = True,
+        n_init: int | None = None,
+        restart: Literal["scout", "recruits"] = "scout",
     ) -> None:
         self._lower, self._upper = check_bounds(bounds)
         self._x0 = check_x0(x0, self._lower, self._upper)
@@ -192,10 +205,18 @@ class BeesAlgorithm:
         self._ngh_arg = np.asarray(ngh, dtype=float) if np.ndim(ngh) else ngh
         self._hw0 = check_ngh(ngh, ngh_mode, self._lower, self._upper)
         self.ngh_mode = ngh_mode
-        self.shrink = check_shrink(shrink)
-        self.stlim = check_stlim(stlim)
+        self._shrink_arg = check_shrink(shrink)
+        self._stlim_arg = check_stlim(stlim)
+        self.budget = check_optional_int("budget", budget, low=1)
+        self.clip = check_bool("clip", clip)
+        if restart not in ("scout", "recruits"):
+            raise BeesValueError(f"restart must be 'scout' or 'recruits', got {restart!r}")
+        self.restart = restart
+        self._n_init_arg = check_optional_int("n_init", n_init, low=self.m)
+        self.n_init = self.n if n_init is None else self._n_init_arg
         self._rng = _make_rng(seed)
         self._setup()
+        self.shrink, self.stlim = self._resolve_schedule()
         # Mutable state.
         d, m = self.dim, self.m
         self._x = np.empty((m, d))
@@ -229,6 +250,17 @@ class BeesAlgorithm:
         self._hi_ext[m] = self._upper
         self._ar_e = np.arange(e)
         self._ar_r = np.arange(m - e)
+
+    def _resolve_schedule(self) -> tuple[float, int | None]:
+        """The shrink factor and abandonment limit in force ("auto" resolved)."""
+        shrink = self._shrink_arg
+        if shrink == "auto":
+            budget = self.budget if self.budget is not None else DEFAULT_EVALS_PER_DIM * self.dim
+            shrink = auto_shrink(max(budget - self.n_init, 0) // self._batch)
+        stlim = self._stlim_arg
+        if stlim == "auto":
+            stlim = auto_stlim(float(shrink))
+        return float(shrink), stlim
 
     # ------------------------------------------------------------------ properties
     @property
@@ -301,13 +333,17 @@ class BeesAlgorithm:
         rng, lower, span = self._rng, self._lower, self._span
         if not self._started:
             if self._x0 is None:
-                return lower + rng.random((self.n, self.dim)) * span
-            rest = lower + rng.random((self.n - 1, self.dim)) * span
+                return lower + rng.random((self.n_init, self.dim)) * span
+            rest = lower + rng.random((self.n_init - 1, self.dim)) * span
             return np.concatenate([self._x0[None, :], rest])
         m = self.m
         lo, hi = self._lo_ext, self._hi_ext
-        np.maximum(self._x - self._hw, lower, out=lo[:m])
-        np.minimum(self._x + self._hw, self._upper, out=hi[:m])
+        if self.clip:  # the whole patch, clipped afterwards (bees-algorithm's convention)
+            np.subtract(self._x, self._hw, out=lo[:m])
+            np.add(self._x, self._hw, out=hi[:m])
+        else:  # the patch intersected with the box
+            np.maximum(self._x - self._hw, lower, out=lo[:m])
+            np.minimum(self._x + self._hw, self._upper, out=hi[:m])
         if self._any_scouting:
             lo[:m][self._scouting] = lower
             hi[:m][self._scouting] = self._upper
@@ -316,6 +352,8 @@ class BeesAlgorithm:
         x -= low
         x *= rng.random(x.shape)
         x += low
+        if self.clip:
+            return np.clip(x, lower, self._upper, out=x)
         # Rounding in low + u*(high-low) could land one ulp past the upper bound.
         return np.minimum(x, self._upper, out=x)
 
@@ -405,7 +443,8 @@ class BeesAlgorithm:
             if abandoned.any():
                 scouting |= abandoned
                 self._any_scouting = True
-                self._f[abandoned] = _INF
+                if self.restart == "scout":  # ranks worst: this cycle's scouts replace it
+                    self._f[abandoned] = _INF
                 self._stag[abandoned] = 0
         # Rank sites and this cycle's scouts together; the best m are the new sites.
         fs = f[nr:]
@@ -454,8 +493,12 @@ class BeesAlgorithm:
                 "nsp": self.nsp,
                 "ngh": ngh.tolist() if isinstance(ngh, np.ndarray) else float(ngh),
                 "ngh_mode": self.ngh_mode,
-                "shrink": self.shrink,
-                "stlim": self.stlim,
+                "shrink": self._shrink_arg,
+                "stlim": self._stlim_arg,
+                "budget": self.budget,
+                "clip": self.clip,
+                "n_init": self._n_init_arg,
+                "restart": self.restart,
             },
             "rng": {
                 "bit_generator": type(self._rng.bit_generator).__name__,
@@ -503,6 +546,10 @@ class BeesAlgorithm:
                 shrink=p["shrink"],
                 stlim=p["stlim"],
                 seed=np.random.Generator(bitgen),
+                budget=p.get("budget"),
+                clip=p.get("clip", False),
+                n_init=p.get("n_init"),
+                restart=p.get("restart", "scout"),
             )
             m, d = opt.m, opt.dim
             opt._started = bool(state["started"])
