@@ -22,6 +22,7 @@ convergence figure per task (``OUT/convergence_<task>.png``) are written from th
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import socket
@@ -105,6 +106,7 @@ def task_objective(task: Task, threads: int = 1) -> Callable[[np.ndarray], np.nd
     return noisy
 
 
+@functools.cache  # looked up once per worker process, not once per run
 def _version(package: str) -> str | None:
     try:
         return metadata.version(package)
@@ -112,6 +114,7 @@ def _version(package: str) -> str | None:
         return None
 
 
+@functools.cache
 def _git_commit() -> str | None:
     import subprocess
 
