@@ -93,8 +93,9 @@ class Outcome:
         best_x: best point evaluated, shape (d,).
         best_f: its objective value (``inf`` if every evaluation was non-finite).
         evaluations: objective evaluations spent (never more than ``max_evals``).
-        history: ``(nfev, best_f)`` after each objective call at which the best improved,
-            plus the last call: the best-so-far curve as a step function, losslessly.
+        history: ``(nfev, best_f)`` at the first evaluation and at every evaluation that
+            improved the best, plus the last one: the best-so-far curve as a step function,
+            losslessly.
     """
 
     best_x: np.ndarray
@@ -143,14 +144,15 @@ class Counter:
             x = x[:room]
         f = self._values(x)
         f = np.where(np.isfinite(f), f, np.inf)
+        # Each evaluation that improves the best is recorded at its own index in the batch,
+        # so batch and row-by-row optimizers are measured at the same resolution.
+        for i in range(f.shape[0]):
+            if f[i] < self.best_f or not self.history:
+                if f[i] < self.best_f:
+                    self.best_f = float(f[i])
+                    self.best_x = x[i].copy()
+                self.history.append((self.nfev + i + 1, self.best_f))
         self.nfev += x.shape[0]
-        i = int(np.argmin(f))
-        improved = f[i] < self.best_f
-        if improved:
-            self.best_f = float(f[i])
-            self.best_x = x[i].copy()
-        if improved or not self.history:
-            self.history.append((self.nfev, self.best_f))
         if cut:
             raise BudgetExhausted
         return f
