@@ -330,4 +330,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the imported module's main, not this __main__ copy: Ray pickles functions and
+    # classes of __main__ by value, and workers could not resolve their globals.
+    from experiments.league import main as _main
+
+    sys.exit(_main())

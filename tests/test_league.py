@@ -169,3 +169,18 @@ def test_two_node_cluster_runs_on_both_nodes_and_equals_no_ray(tmp_path):
     for key, r in by_key(records).items():
         assert r["best_f"] == plain[key]["best_f"]
         assert r["history"] == plain[key]["history"] and r["best_x"] == plain[key]["best_x"]
+
+
+def test_the_command_runs_on_local_ray_and_writes_the_report(tmp_path):
+    pytest.importorskip("ray")
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    argv = ["--tasks", "paper", "--optimizers", "random", "--seeds", "1", "--evals", "3"]
+    cmd = [sys.executable, "-m", "experiments.league", *argv, "--workers", "1", "--out", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    (record,) = ResultsFile(out / RESULTS_NAME).records()
+    assert record["evaluations"] == 3 and record["node_id"] != "local"
+    assert (out / "report.md").exists() and (out / "convergence_paper.png").exists()
