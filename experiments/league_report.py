@@ -37,6 +37,7 @@ class Cell:
     successes: int
     evals_to_target: float  # median over successful runs; nan when none
     wall_s: float  # median wall time of a run
+    used: float  # median evaluations spent (an optimizer may stop before the budget)
 
 
 def target_of(best_known: float) -> float:
@@ -83,6 +84,7 @@ def summarise(
             successes=len(hits),
             evals_to_target=float(np.median(hits)) if hits else float("nan"),
             wall_s=float(np.median([r["wall_s"] for r in runs])),
+            used=float(np.median([r["evaluations"] for r in runs])),
         )
     return best_known, cells
 
@@ -98,8 +100,8 @@ def table(
     best_known, cells = summarise(records)
     lines = [
         "| task (best known f_obj) | optimizer | median [IQR] best f_obj | "
-        "evals to within 1 % (median of successes) | success | median wall s/run |",
-        "|---|---|---|---|---|---|",
+        "evals to within 1 % (median of successes) | success | evals used | median wall s/run |",
+        "|---|---|---|---|---|---|---|",
     ]
     for task in tasks:
         for opt in optimizers:
@@ -109,7 +111,8 @@ def table(
             evals = "—" if np.isnan(c.evals_to_target) else f"{c.evals_to_target:.0f}"
             lines.append(
                 f"| {task} ({_g(best_known[task])}) | {opt} | {_g(c.median)} "
-                f"[{_g(c.q1)}, {_g(c.q3)}] | {evals} | {c.successes}/{c.runs} | {c.wall_s:.1f} |"
+                f"[{_g(c.q1)}, {_g(c.q3)}] | {evals} | {c.successes}/{c.runs} | {c.used:.0f} | "
+                f"{c.wall_s:.1f} |"
             )
     return "\n".join(lines)
 
