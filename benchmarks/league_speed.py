@@ -90,6 +90,7 @@ def main(argv: list[str] | None = None) -> None:
                 include_dashboard=False,
                 log_to_driver=False,
                 object_store_memory=100 * 2**20,
+                _system_config={"worker_niceness": 0},  # as the league (Ray's default: 15)
             )
             remote = ray.remote(num_cpus=1)(_ray_job)
             warm = [Job(args.task, "random", 10**6 + w, 2) for w in range(workers)]

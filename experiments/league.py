@@ -41,7 +41,19 @@ from envs import TASKS, Task, evaluate, get_task
 from experiments.league_results import RESULTS_NAME, ResultsFile
 from experiments.optimizers import OPTIMIZERS, SETTINGS, run_optimizer
 
-__all__ = ["DEFAULT_OPTIMIZERS", "Job", "main", "make_jobs", "run_job", "run_league"]
+__all__ = [
+    "DEFAULT_OPTIMIZERS",
+    "LEAGUE_TASKS",
+    "Job",
+    "main",
+    "make_jobs",
+    "run_job",
+    "run_league",
+]
+
+#: The tasks the league can run: every task whose f_obj is a fixed function of the gains. A
+#: ``randomized`` task draws its wall per env reset (it is for learning), so it is left out.
+LEAGUE_TASKS: tuple[str, ...] = tuple(n for n in TASKS if not get_task(n).randomized)
 
 DEFAULT_OPTIMIZERS: tuple[str, ...] = ("bees", "bees-pypi", "cmaes", "de", "tpe", "random")
 
@@ -83,7 +95,8 @@ def make_jobs(tasks: Sequence[str], optimizers: Sequence[str], seeds: int, evals
         if name not in OPTIMIZERS:
             raise UnknownNameError("optimizer", name, OPTIMIZERS)
     for name in tasks:
-        get_task(name)  # raises UnknownNameError listing envs.TASKS
+        if name not in LEAGUE_TASKS:
+            raise UnknownNameError("league task", name, LEAGUE_TASKS)
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise InvalidParameterError("seeds", seeds, "an int >= 1")
     if isinstance(evals, bool) or not isinstance(evals, int) or evals < 1:
@@ -193,6 +206,9 @@ def _init_ray(address: str | None, workers: int | None) -> None:
             log_to_driver=False,
             # Runs return a few kB: a small object store keeps a shared machine's memory free.
             object_store_memory=200 * 2**20,
+            # Ray starts workers at nice 15 (below its driver); here the workers do all the
+            # work, so they run at the priority an in-process run (--no-ray) would have.
+            _system_config={"worker_niceness": 0},
         )
 
 
@@ -282,7 +298,9 @@ def build_parser() -> argparse.ArgumentParser:
         "and convergence figures.",
     )
     parser.add_argument(
-        "--tasks", default=",".join(TASKS), help=f"comma list of {', '.join(TASKS)}"
+        "--tasks",
+        default=",".join(LEAGUE_TASKS),
+        help=f"comma list of {', '.join(LEAGUE_TASKS)} (default: all)",
     )
     parser.add_argument(
         "--optimizers",

@@ -43,6 +43,10 @@ def test_unknown_names_are_refused_and_listed():
     assert all(name in str(err.value) for name in OPTIMIZERS)
     with pytest.raises(UnknownNameError, match="paper"):
         make_jobs(["nope"], ["bees"], 1, 10)
+    # A task whose wall is redrawn per env reset has no fixed f_obj: not a league task.
+    with pytest.raises(UnknownNameError, match="realistic") as err:
+        make_jobs(["randomized"], ["bees"], 1, 10)
+    assert "randomized" not in str(err.value).split("choose one of")[1]
 
 
 @pytest.mark.parametrize(
