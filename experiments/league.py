@@ -84,12 +84,24 @@ class Job:
         return (self.task, self.optimizer, self.seed, self.evals)
 
 
-def make_jobs(tasks: Sequence[str], optimizers: Sequence[str], seeds: int, evals: int) -> list[Job]:
-    """Every (task, optimizer, seed) with the budget, validated before anything runs.
+def make_jobs(
+    tasks: Sequence[str],
+    optimizers: Sequence[str],
+    seeds: int,
+    evals: int,
+    evals_for: Mapping[str, int] | None = None,
+) -> list[Job]:
+    """Every (task, optimizer, seed) with its budget, validated before anything runs.
+
+    Args:
+        tasks, optimizers: names (``LEAGUE_TASKS``, ``OPTIMIZERS``).
+        seeds: seeds 0..seeds-1.
+        evals: evaluations per run.
+        evals_for: per-task budgets that replace ``evals`` (a slower task may get fewer).
 
     Raises:
         UnknownNameError: a task or optimizer name that does not exist (lists the names).
-        InvalidParameterError: seeds or evals below 1.
+        InvalidParameterError: seeds or a budget below 1, or evals_for naming a task not run.
     """
     for name in optimizers:
         if name not in OPTIMIZERS:
@@ -99,9 +111,15 @@ def make_jobs(tasks: Sequence[str], optimizers: Sequence[str], seeds: int, evals
             raise UnknownNameError("league task", name, LEAGUE_TASKS)
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise InvalidParameterError("seeds", seeds, "an int >= 1")
-    if isinstance(evals, bool) or not isinstance(evals, int) or evals < 1:
-        raise InvalidParameterError("evals", evals, "an int >= 1")
-    return [Job(t, o, s, evals) for t in tasks for o in optimizers for s in range(seeds)]
+    budgets = {t: evals for t in tasks}
+    for name, value in (evals_for or {}).items():
+        if name not in tasks:
+            raise InvalidParameterError("evals_for", name, f"one of the tasks run: {tasks}")
+        budgets[name] = value
+    for name, value in budgets.items():
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise InvalidParameterError("evals", value, f"an int >= 1 (task {name})")
+    return [Job(t, o, s, budgets[t]) for t in tasks for o in optimizers for s in range(seeds)]
 
 
 def task_objective(task: Task, threads: int = 1) -> Callable[[np.ndarray], np.ndarray]:
@@ -290,6 +308,16 @@ def _positive(text: str) -> int:
     return value
 
 
+def _budgets(text: str) -> dict[str, int]:
+    out = {}
+    for item in _names(text):
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise argparse.ArgumentTypeError(f"{item!r} is not TASK=N")
+        out[name.strip()] = _positive(value)
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m experiments.league",
@@ -310,6 +338,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seeds", type=_positive, default=5, help="seeds 0..N-1 (default 5)")
     parser.add_argument(
         "--evals", type=_positive, default=1000, help="evaluations per run (default 1000)"
+    )
+    parser.add_argument(
+        "--evals-for",
+        type=_budgets,
+        default={},
+        metavar="TASK=N,...",
+        help="per-task budgets replacing --evals, e.g. realistic=200",
     )
     parser.add_argument("--out", type=Path, required=True, help="results folder")
     where = parser.add_mutually_exclusive_group()
@@ -332,9 +367,13 @@ def main(argv: list[str] | None = None) -> int:
     except UnknownNameError as err:
         parser.error(f"--tasks: {err}")
     try:
-        jobs = make_jobs(tasks, optimizers, args.seeds, args.evals)
+        make_jobs(tasks, optimizers, 1, 1)
     except UnknownNameError as err:
         parser.error(f"--optimizers: {err}")
+    try:
+        jobs = make_jobs(tasks, optimizers, args.seeds, args.evals, args.evals_for)
+    except InvalidParameterError as err:
+        parser.error(f"--evals-for: {err}")
     records = run_league(
         jobs, args.out, use_ray=not args.no_ray, address=args.address, workers=args.workers
     )

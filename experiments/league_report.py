@@ -162,7 +162,8 @@ def write_report(
     """Writes ``out/report.md`` and ``out/convergence_<task>.png``; returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    budgets = sorted({int(r["evals"]) for r in records})
+    budgets = {t: sorted({int(r["evals"]) for r in records if r["task"] == t}) for t in tasks}
+    budget_text = ", ".join(f"{t} {'/'.join(map(str, b))}" for t, b in budgets.items() if b)
     seeds = sorted({int(r["seed"]) for r in records})
     nodes = sorted({str(r.get("node_id")) for r in records})
     settings = {r["optimizer"]: r["settings"] for r in records}
@@ -171,7 +172,7 @@ def write_report(
         "",
         f"Command: `{command}`" if command else "",
         "",
-        f"{len(records)} runs; budget {', '.join(map(str, budgets))} evaluations per run; "
+        f"{len(records)} runs; budget per run (evaluations): {budget_text}; "
         f"seeds {seeds[0]}..{seeds[-1]}; {len(nodes)} node(s); "
         f"{sum(r['wall_s'] for r in records):.0f} s of run time in all.",
         "",

@@ -57,6 +57,8 @@ def test_unknown_names_are_refused_and_listed():
         (["--seeds", "0"], "--seeds"),
         (["--evals", "many"], "--evals"),
         (["--bogus"], "--bogus"),
+        (["--tasks", "paper", "--evals-for", "wide=10"], "--evals-for"),
+        (["--evals-for", "paper=0"], "--evals-for"),
     ],
 )
 def test_cli_exits_2_naming_the_flag_before_running(argv, flag, tmp_path, capsys):
@@ -65,6 +67,11 @@ def test_cli_exits_2_naming_the_flag_before_running(argv, flag, tmp_path, capsys
     assert exc.value.code == 2
     assert flag in capsys.readouterr().err
     assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_per_task_budgets():
+    work = make_jobs(["paper", "realistic"], ["random"], 2, 500, {"realistic": 200})
+    assert [(j.task, j.evals) for j in work] == [("paper", 500)] * 2 + [("realistic", 200)] * 2
 
 
 def test_help_exits_0(capsys):
