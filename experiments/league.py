@@ -22,6 +22,7 @@ convergence figure per task (``OUT/convergence_<task>.png``) are written from th
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import socket
@@ -40,7 +41,19 @@ from envs import TASKS, Task, evaluate, get_task
 from experiments.league_results import RESULTS_NAME, ResultsFile
 from experiments.optimizers import OPTIMIZERS, SETTINGS, run_optimizer
 
-__all__ = ["DEFAULT_OPTIMIZERS", "Job", "main", "make_jobs", "run_job", "run_league"]
+__all__ = [
+    "DEFAULT_OPTIMIZERS",
+    "LEAGUE_TASKS",
+    "Job",
+    "main",
+    "make_jobs",
+    "run_job",
+    "run_league",
+]
+
+#: The tasks the league can run: every task whose f_obj is a fixed function of the gains. A
+#: ``randomized`` task draws its wall per env reset (it is for learning), so it is left out.
+LEAGUE_TASKS: tuple[str, ...] = tuple(n for n in TASKS if not get_task(n).randomized)
 
 DEFAULT_OPTIMIZERS: tuple[str, ...] = ("bees", "bees-pypi", "cmaes", "de", "tpe", "random")
 
@@ -71,23 +84,42 @@ class Job:
         return (self.task, self.optimizer, self.seed, self.evals)
 
 
-def make_jobs(tasks: Sequence[str], optimizers: Sequence[str], seeds: int, evals: int) -> list[Job]:
-    """Every (task, optimizer, seed) with the budget, validated before anything runs.
+def make_jobs(
+    tasks: Sequence[str],
+    optimizers: Sequence[str],
+    seeds: int,
+    evals: int,
+    evals_for: Mapping[str, int] | None = None,
+) -> list[Job]:
+    """Every (task, optimizer, seed) with its budget, validated before anything runs.
+
+    Args:
+        tasks, optimizers: names (``LEAGUE_TASKS``, ``OPTIMIZERS``).
+        seeds: seeds 0..seeds-1.
+        evals: evaluations per run.
+        evals_for: per-task budgets that replace ``evals`` (a slower task may get fewer).
 
     Raises:
         UnknownNameError: a task or optimizer name that does not exist (lists the names).
-        InvalidParameterError: seeds or evals below 1.
+        InvalidParameterError: seeds or a budget below 1, or evals_for naming a task not run.
     """
     for name in optimizers:
         if name not in OPTIMIZERS:
             raise UnknownNameError("optimizer", name, OPTIMIZERS)
     for name in tasks:
-        get_task(name)  # raises UnknownNameError listing envs.TASKS
+        if name not in LEAGUE_TASKS:
+            raise UnknownNameError("league task", name, LEAGUE_TASKS)
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise InvalidParameterError("seeds", seeds, "an int >= 1")
-    if isinstance(evals, bool) or not isinstance(evals, int) or evals < 1:
-        raise InvalidParameterError("evals", evals, "an int >= 1")
-    return [Job(t, o, s, evals) for t in tasks for o in optimizers for s in range(seeds)]
+    budgets = {t: evals for t in tasks}
+    for name, value in (evals_for or {}).items():
+        if name not in tasks:
+            raise InvalidParameterError("evals_for", name, f"one of the tasks run: {tasks}")
+        budgets[name] = value
+    for name, value in budgets.items():
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise InvalidParameterError("evals", value, f"an int >= 1 (task {name})")
+    return [Job(t, o, s, budgets[t]) for t in tasks for o in optimizers for s in range(seeds)]
 
 
 def task_objective(task: Task, threads: int = 1) -> Callable[[np.ndarray], np.ndarray]:
@@ -105,6 +137,7 @@ def task_objective(task: Task, threads: int = 1) -> Callable[[np.ndarray], np.nd
     return noisy
 
 
+@functools.cache  # looked up once per worker process, not once per run
 def _version(package: str) -> str | None:
     try:
         return metadata.version(package)
@@ -112,6 +145,7 @@ def _version(package: str) -> str | None:
         return None
 
 
+@functools.cache
 def _git_commit() -> str | None:
     import subprocess
 
@@ -190,6 +224,9 @@ def _init_ray(address: str | None, workers: int | None) -> None:
             log_to_driver=False,
             # Runs return a few kB: a small object store keeps a shared machine's memory free.
             object_store_memory=200 * 2**20,
+            # Ray starts workers at nice 15 (below its driver); here the workers do all the
+            # work, so they run at the priority an in-process run (--no-ray) would have.
+            _system_config={"worker_niceness": 0},
         )
 
 
@@ -271,6 +308,16 @@ def _positive(text: str) -> int:
     return value
 
 
+def _budgets(text: str) -> dict[str, int]:
+    out = {}
+    for item in _names(text):
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise argparse.ArgumentTypeError(f"{item!r} is not TASK=N")
+        out[name.strip()] = _positive(value)
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m experiments.league",
@@ -279,7 +326,9 @@ def build_parser() -> argparse.ArgumentParser:
         "and convergence figures.",
     )
     parser.add_argument(
-        "--tasks", default=",".join(TASKS), help=f"comma list of {', '.join(TASKS)}"
+        "--tasks",
+        default=",".join(LEAGUE_TASKS),
+        help=f"comma list of {', '.join(LEAGUE_TASKS)} (default: all)",
     )
     parser.add_argument(
         "--optimizers",
@@ -289,6 +338,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seeds", type=_positive, default=5, help="seeds 0..N-1 (default 5)")
     parser.add_argument(
         "--evals", type=_positive, default=1000, help="evaluations per run (default 1000)"
+    )
+    parser.add_argument(
+        "--evals-for",
+        type=_budgets,
+        default={},
+        metavar="TASK=N,...",
+        help="per-task budgets replacing --evals, e.g. realistic=200",
     )
     parser.add_argument("--out", type=Path, required=True, help="results folder")
     where = parser.add_mutually_exclusive_group()
@@ -311,9 +367,13 @@ def main(argv: list[str] | None = None) -> int:
     except UnknownNameError as err:
         parser.error(f"--tasks: {err}")
     try:
-        jobs = make_jobs(tasks, optimizers, args.seeds, args.evals)
+        make_jobs(tasks, optimizers, 1, 1)
     except UnknownNameError as err:
         parser.error(f"--optimizers: {err}")
+    try:
+        jobs = make_jobs(tasks, optimizers, args.seeds, args.evals, args.evals_for)
+    except InvalidParameterError as err:
+        parser.error(f"--evals-for: {err}")
     records = run_league(
         jobs, args.out, use_ray=not args.no_ray, address=args.address, workers=args.workers
     )
@@ -327,4 +387,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the imported module's main, not this __main__ copy: Ray pickles functions and
+    # classes of __main__ by value, and workers could not resolve their globals.
+    from experiments.league import main as _main
+
+    sys.exit(_main())

@@ -37,6 +37,7 @@ class Cell:
     successes: int
     evals_to_target: float  # median over successful runs; nan when none
     wall_s: float  # median wall time of a run
+    used: float  # median evaluations spent (an optimizer may stop before the budget)
 
 
 def target_of(best_known: float) -> float:
@@ -83,6 +84,7 @@ def summarise(
             successes=len(hits),
             evals_to_target=float(np.median(hits)) if hits else float("nan"),
             wall_s=float(np.median([r["wall_s"] for r in runs])),
+            used=float(np.median([r["evaluations"] for r in runs])),
         )
     return best_known, cells
 
@@ -98,8 +100,8 @@ def table(
     best_known, cells = summarise(records)
     lines = [
         "| task (best known f_obj) | optimizer | median [IQR] best f_obj | "
-        "evals to within 1 % (median of successes) | success | median wall s/run |",
-        "|---|---|---|---|---|---|",
+        "evals to within 1 % (median of successes) | success | evals used | median wall s/run |",
+        "|---|---|---|---|---|---|---|",
     ]
     for task in tasks:
         for opt in optimizers:
@@ -109,7 +111,8 @@ def table(
             evals = "—" if np.isnan(c.evals_to_target) else f"{c.evals_to_target:.0f}"
             lines.append(
                 f"| {task} ({_g(best_known[task])}) | {opt} | {_g(c.median)} "
-                f"[{_g(c.q1)}, {_g(c.q3)}] | {evals} | {c.successes}/{c.runs} | {c.wall_s:.1f} |"
+                f"[{_g(c.q1)}, {_g(c.q3)}] | {evals} | {c.successes}/{c.runs} | {c.used:.0f} | "
+                f"{c.wall_s:.1f} |"
             )
     return "\n".join(lines)
 
@@ -159,7 +162,8 @@ def write_report(
     """Writes ``out/report.md`` and ``out/convergence_<task>.png``; returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    budgets = sorted({int(r["evals"]) for r in records})
+    budgets = {t: sorted({int(r["evals"]) for r in records if r["task"] == t}) for t in tasks}
+    budget_text = ", ".join(f"{t} {'/'.join(map(str, b))}" for t, b in budgets.items() if b)
     seeds = sorted({int(r["seed"]) for r in records})
     nodes = sorted({str(r.get("node_id")) for r in records})
     settings = {r["optimizer"]: r["settings"] for r in records}
@@ -168,7 +172,7 @@ def write_report(
         "",
         f"Command: `{command}`" if command else "",
         "",
-        f"{len(records)} runs; budget {', '.join(map(str, budgets))} evaluations per run; "
+        f"{len(records)} runs; budget per run (evaluations): {budget_text}; "
         f"seeds {seeds[0]}..{seeds[-1]}; {len(nodes)} node(s); "
         f"{sum(r['wall_s'] for r in records):.0f} s of run time in all.",
         "",

@@ -43,6 +43,10 @@ def test_unknown_names_are_refused_and_listed():
     assert all(name in str(err.value) for name in OPTIMIZERS)
     with pytest.raises(UnknownNameError, match="paper"):
         make_jobs(["nope"], ["bees"], 1, 10)
+    # A task whose wall is redrawn per env reset has no fixed f_obj: not a league task.
+    with pytest.raises(UnknownNameError, match="realistic") as err:
+        make_jobs(["randomized"], ["bees"], 1, 10)
+    assert "randomized" not in str(err.value).split("choose one of")[1]
 
 
 @pytest.mark.parametrize(
@@ -53,6 +57,8 @@ def test_unknown_names_are_refused_and_listed():
         (["--seeds", "0"], "--seeds"),
         (["--evals", "many"], "--evals"),
         (["--bogus"], "--bogus"),
+        (["--tasks", "paper", "--evals-for", "wide=10"], "--evals-for"),
+        (["--evals-for", "paper=0"], "--evals-for"),
     ],
 )
 def test_cli_exits_2_naming_the_flag_before_running(argv, flag, tmp_path, capsys):
@@ -61,6 +67,11 @@ def test_cli_exits_2_naming_the_flag_before_running(argv, flag, tmp_path, capsys
     assert exc.value.code == 2
     assert flag in capsys.readouterr().err
     assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_per_task_budgets():
+    work = make_jobs(["paper", "realistic"], ["random"], 2, 500, {"realistic": 200})
+    assert [(j.task, j.evals) for j in work] == [("paper", 500)] * 2 + [("realistic", 200)] * 2
 
 
 def test_help_exits_0(capsys):
@@ -169,3 +180,18 @@ def test_two_node_cluster_runs_on_both_nodes_and_equals_no_ray(tmp_path):
     for key, r in by_key(records).items():
         assert r["best_f"] == plain[key]["best_f"]
         assert r["history"] == plain[key]["history"] and r["best_x"] == plain[key]["best_x"]
+
+
+def test_the_command_runs_on_local_ray_and_writes_the_report(tmp_path):
+    pytest.importorskip("ray")
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    argv = ["--tasks", "paper", "--optimizers", "random", "--seeds", "1", "--evals", "3"]
+    cmd = [sys.executable, "-m", "experiments.league", *argv, "--workers", "1", "--out", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    (record,) = ResultsFile(out / RESULTS_NAME).records()
+    assert record["evaluations"] == 3 and record["node_id"] != "local"
+    assert (out / "report.md").exists() and (out / "convergence_paper.png").exists()
