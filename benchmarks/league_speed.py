@@ -3,8 +3,9 @@
 Workload: ``--jobs-per-worker`` league runs per worker of the ``random`` optimizer (its own cost
 is a uniform draw per batch, so the time is rollouts plus the league's machinery: Ray
 scheduling, the task's objective, the counter, the record) with ``--evals`` rollouts each, on
-the task ``--task``. The same number of rollouts (the same gains) is then timed through one
-direct ``evaluate(X, threads=W)`` call, the project's own threaded path on W cores.
+the task ``--task``. The same rollouts (the same gains, in the same batches as the runs' calls)
+are also timed through direct ``evaluate(batch, threads=W)`` calls, one after another: the
+project's own threaded path on W cores.
 
 For W = 1 and W = 2 workers (a local Ray instance with ``num_cpus=W``, started before timing; a
 warm-up round of one short job per worker spawns the worker processes and compiles the model,
@@ -41,14 +42,14 @@ def gains_of(job: Job, bounds: np.ndarray) -> np.ndarray:
 
 
 def time_direct(task_name: str, jobs: list[Job], workers: int) -> tuple[float, list[float]]:
-    """Rollouts/s of one evaluate call on all the jobs' gains, and each job's best f_obj."""
+    """Rollouts/s of direct evaluate calls, one per job's batch (the batch sizes the league's
+    runs use), on ``workers`` threads; and each job's best f_obj."""
     task = get_task(task_name)
-    x = np.concatenate([gains_of(j, np.array(task.bounds)) for j in jobs])
+    batches = [gains_of(j, np.array(task.bounds)) for j in jobs]
     t = time.perf_counter()
-    f = evaluate(x, task.scenario, feedforward=task.feedforward, threads=workers)
-    rate = x.shape[0] / (time.perf_counter() - t)
-    ends = np.cumsum([j.evals for j in jobs])
-    return rate, [float(part.min()) for part in np.split(f, ends[:-1])]
+    f = [evaluate(x, task.scenario, feedforward=task.feedforward, threads=workers) for x in batches]
+    rate = sum(x.shape[0] for x in batches) / (time.perf_counter() - t)
+    return rate, [float(part.min()) for part in f]
 
 
 def time_league(task_name: str, jobs: list[Job], remote) -> tuple[float, list[float]]:

@@ -166,6 +166,7 @@ def write_report(
     budget_text = ", ".join(f"{t} {'/'.join(map(str, b))}" for t, b in budgets.items() if b)
     seeds = sorted({int(r["seed"]) for r in records})
     nodes = sorted({str(r.get("node_id")) for r in records})
+    hosts = sorted({str(r.get("host")) for r in records})
     settings = {r["optimizer"]: r["settings"] for r in records}
     text = [
         "# League report",
@@ -173,7 +174,8 @@ def write_report(
         f"Command: `{command}`" if command else "",
         "",
         f"{len(records)} runs; budget per run (evaluations): {budget_text}; "
-        f"seeds {seeds[0]}..{seeds[-1]}; {len(nodes)} node(s); "
+        f"seeds {seeds[0]}..{seeds[-1]}; {len(nodes)} Ray node id(s) (each local Ray start is a "
+        f"new one) on {len(hosts)} host(s); "
         f"{sum(r['wall_s'] for r in records):.0f} s of run time in all.",
         "",
         table(records, tasks, optimizers),
