@@ -330,6 +330,12 @@ def figures(out: Path, docs: Path, solvers: Sequence[str], factors: Sequence[int
 
     cocopp.genericsettings.figure_file_formats = ["png"]
     cocopp.genericsettings.isConv = False
+    # Only the ECDFs are published: skip per-function ECDFs, tables, scatter and loss plots.
+    cocopp.genericsettings.isRldOnSingleFcts = False
+    cocopp.genericsettings.isTab = False
+    cocopp.genericsettings.isScatter = False
+    cocopp.genericsettings.isLogLoss = False
+    cocopp.genericsettings.len_of_names_in_pprldmany_legend = 16  # "bees-pypi-colony"
     made = []
     target = docs / "bbob"
     target.mkdir(parents=True, exist_ok=True)
