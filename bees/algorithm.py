@@ -37,7 +37,7 @@ the evaluation budget (``budget``; :func:`bees.minimize` passes its ``max_evals`
 :mod:`bees.schedule`: the patch must be able to shrink by 1e-4 within half of the
 budget's cycles, and a site is abandoned once its patch has shrunk tenfold without an
 improvement. At 5 000 evaluations of the Table 1 colony that is ``shrink ~ 0.89, stlim = 20``;
-from about 19 000 evaluations on, ``shrink = 0.95, stlim = 45``. The fixed defaults of
+from about 11 500 evaluations on, ``shrink = 0.95, stlim = 45``. The fixed defaults of
 earlier versions (0.95 and 30) were tuned at 10^4-10^5 evaluations on :mod:`bees.problems`
 and failed at small budgets (Ackley-3 at 5 000 evaluations: 1/10 runs within 1e-3). The
 evidence for the rule (BBOB, ``benchmarks/bbob.py``, and the standard functions of

@@ -15,7 +15,7 @@ Table 1 colony (32 per cycle) are only 155 cycles, so small budgets never conver
   shrunk tenfold without finding anything (``shrink = 1`` keeps every site: ``stlim=None``).
 
 At 5 000 evaluations of the Table 1 colony (155 cycles) this gives ``shrink ~ 0.89,
-stlim = 20``; at 2 000 (62 cycles) ``0.74, 8``; from about 19 000 evaluations on it stops at
+stlim = 20``; at 2 000 (62 cycles) ``0.74, 8``; from about 11 500 evaluations on it stops at
 the ``SHRINK_RANGE`` ceiling ``0.95, 45``. The constants were chosen on BBOB
 (``python benchmarks/bbob.py --tune``: instances 71-72, disjoint from the published 1-5) and
 checked on ``bees.problems.STANDARD`` at 5 000 evaluations; the evidence is in
