@@ -391,7 +391,7 @@ def main(argv: list[str] | None = None) -> int:
 
     initial = _rollout(task, task.x0)
     print(
-        f"task {task.name}, baseline {tuple(task.x0.as_array())}, {mode} feedforward: "
+        f"task {task.name}, baseline {task.x0.as_array().tolist()}, {mode} feedforward: "
         f"f_obj = {initial.f_obj:.6g}",
         flush=True,
     )
