@@ -1,0 +1,239 @@
+"""The published learning baselines: trains every run, scores fixed gains, writes docs/rl.
+
+    python -m experiments.rl_baselines --tasks paper --seeds 0 1 2 --sac-steps 6000 \\
+        --ppo-steps 12000 --eval-freq 3000 --sac-modes gains offset --out results/rl --docs docs
+
+Each run is ``python -m experiments.train_rl`` with the same flags (called in this process); a
+run whose ``final.json`` already has its budget is read, not retrained, and a run with a
+checkpoint resumes, so the command can be stopped and started again. Fixed gains are scored on
+the same evaluation episodes as the agents (an ``"offset"`` env with those gains and a zero
+offset is exactly the fixed-gains controller): the paper's initial gains, its optimum and a
+Bees optimum of the task, found by ``bees.minimize`` over ``envs.evaluate`` on the task's
+scenario within ``--bees-evals`` evaluations (Table 1's colony, from the task's ``x0``).
+
+Writes ``docs/rl/results.json``, ``docs/rl/curves_<task>.png`` and the table between the markers
+of ``docs/rl.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import bees
+import envs
+from controllers.gains import ImpedanceGains
+from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
+from envs.impedance2r_env import ACTION_MODES
+from experiments import train_rl
+from experiments.io import write_atomic, write_json
+from experiments.rl_eval import constant_policy, run_episodes, summary
+
+BEGIN, END = "<!-- rl-table:begin -->", "<!-- rl-table:end -->"
+
+
+def bees_optimum(task: str, max_evals: int, seed: int = 0) -> tuple[ImpedanceGains, float]:
+    """A short Bees run (Table 1's colony) over ``envs.evaluate`` for the task's scenario."""
+    spec = envs.get_task(task)
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        return envs.evaluate(x, spec.scenario, feedforward=spec.feedforward, threads=1)
+
+    res = bees.minimize(
+        fun,
+        spec.bounds,
+        x0=spec.x0.as_array(),
+        **TABLE1,
+        max_evals=max_evals,
+        seed=seed,
+        vectorized=True,
+    )
+    return ImpedanceGains.from_array(res.x), float(res.fun)
+
+
+def fixed_gains_scores(task: str, gains: ImpedanceGains, n_episodes: int) -> np.ndarray:
+    """-f_obj of fixed ``gains`` on the agents' evaluation episodes of ``task``."""
+    kwargs = train_rl.env_kwargs_for(
+        task, "test", "offset", fixed_gains=gains.as_array(), objective_window="contact"
+    )
+    seeds = [train_rl.EVAL_SEED_BASE + i for i in range(n_episodes)]
+    return run_episodes(train_rl.env_factory(kwargs), constant_policy(np.zeros(2)), seeds).returns
+
+
+def train_one(
+    task: str, mode: str, algo: str, seed: int, steps: int, args: argparse.Namespace
+) -> dict[str, Any]:
+    """Runs (or resumes, or reads) one ``train_rl`` run; returns its final.json."""
+    out = args.out / f"{task}-{mode}-{algo}-{seed}"
+    final = out / "final.json"
+    if final.exists() and json.loads(final.read_text())["timesteps"] >= steps:
+        return json.loads(final.read_text())
+    argv = [
+        "--task", task, "--action-mode", mode, "--algo", algo, "--timesteps", str(steps),
+        "--seed", str(seed), "--out", str(out), "--eval-freq", str(args.eval_freq),
+        "--eval-episodes", str(args.eval_episodes), "--no-progress",
+    ]  # fmt: skip
+    if (out / "checkpoint" / "model.zip").exists():
+        argv.append("--resume")
+    print("python -m experiments.train_rl " + " ".join(argv), flush=True)
+    train_rl.main(argv)
+    return json.loads(final.read_text())
+
+
+def _curves(out: Path, task: str, mode: str, algo: str, seeds: list[int]) -> tuple:
+    """(timesteps, per-seed mean f_obj) of the evaluations common to all seeds."""
+    runs = [np.load(out / f"{task}-{mode}-{algo}-{s}" / "evaluations.npz") for s in seeds]
+    n = min(len(r["timesteps"]) for r in runs)
+    t = runs[0]["timesteps"][:n]
+    f = []
+    for r in runs:
+        res = -np.asarray(r["results"][:n], dtype=float)  # f_obj, +inf without contact
+        f.append(
+            [np.mean(row[np.isfinite(row)]) if np.isfinite(row).any() else np.nan for row in res]
+        )
+    return t, np.array(f)
+
+
+def plot_task(task: str, results: dict[str, Any], args: argparse.Namespace, path: Path) -> None:
+    """One panel per action mode: f_obj (log) against env steps, mean ± std band over seeds."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    modes = [m for m in args.modes if any(k.startswith(f"{task}/{m}/") for k in results["runs"])]
+    fig, axes = plt.subplots(1, len(modes), figsize=(4.2 * len(modes), 3.4), squeeze=False)
+    for ax, mode in zip(axes[0], modes, strict=True):
+        for algo, color in (("sac", "tab:blue"), ("ppo", "tab:orange")):
+            if f"{task}/{mode}/{algo}" not in results["runs"]:
+                continue
+            t, f = _curves(args.out, task, mode, algo, args.seeds)
+            mean, std = np.nanmean(f, axis=0), np.nanstd(f, axis=0)
+            ax.plot(t, mean, color=color, label=f"{algo.upper()} ({len(args.seeds)} seeds)")
+            ax.fill_between(t, np.maximum(mean - std, 1e-3), mean + std, color=color, alpha=0.25)
+        for name, style in (("paper initial", ":"), ("paper optimum", "--"), ("Bees", "-")):
+            v = -results["fixed"][task][name]["mean"]
+            ax.axhline(v, color="k", ls=style, lw=0.9, label=f"{name} gains")
+        ax.set_yscale("log")
+        ax.set_xlabel("env steps")
+        ax.set_title(f"{task}: {mode}")
+        ax.grid(alpha=0.3, which="both")
+    axes[0][0].set_ylabel("f_obj on held-out episodes (lower is better)")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def _fmt(mean: float, std: float) -> str:
+    return "no contact" if not np.isfinite(mean) else f"{mean:.4g} ± {std:.2g}"
+
+
+def table(results: dict[str, Any], args: argparse.Namespace) -> str:
+    """The markdown table of docs/rl.md."""
+    lines = [
+        "| task | controller | action mode | env steps per seed | return (−f_obj), mean ± std "
+        "| episodes without contact / diverged | train wall per seed [s] | env steps/s |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for task in args.tasks:
+        fixed = results["fixed"][task]
+        for name in ("paper initial", "paper optimum", "Bees"):
+            e = fixed[name]
+            g = ", ".join(f"{v:.4g}" for v in e["gains"])
+            lines.append(
+                f"| {task} | fixed gains: {name} ({g}) | — | — | {_fmt(e['mean'], e['std'])} "
+                f"| {e['bad']} / {e['n']} | — | — |"
+            )
+        for mode in args.modes:
+            for algo in args.algos:
+                key = f"{task}/{mode}/{algo}"
+                if key not in results["runs"]:
+                    continue
+                r = results["runs"][key]
+                lines.append(
+                    f"| {task} | {algo.upper()} | {mode} | {r['timesteps']} "
+                    f"({r['timesteps'] / 1200:.0f} episodes) | {_fmt(r['mean'], r['std'])} "
+                    f"| {r['bad']} / {r['n']} | {r['train_wall_s']:.0f} | {r['steps_per_s']:.0f} |"
+                )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Trains what is missing, scores the fixed gains and writes docs/rl."""
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--tasks", nargs="+", type=train_rl._task_name, default=["paper"])
+    p.add_argument("--modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
+    p.add_argument("--algos", nargs="+", choices=train_rl.ALGOS, default=list(train_rl.ALGOS))
+    p.add_argument("--sac-modes", nargs="+", choices=ACTION_MODES, default=["gains", "offset"])
+    p.add_argument("--ppo-modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
+    p.add_argument("--seeds", nargs="+", type=train_rl._int_at_least(0), default=[0, 1, 2])
+    p.add_argument("--sac-steps", type=train_rl._int_at_least(1), default=12000)
+    p.add_argument("--ppo-steps", type=train_rl._int_at_least(1), default=36000)
+    p.add_argument("--eval-freq", type=train_rl._int_at_least(1), default=6000)
+    p.add_argument("--eval-episodes", type=train_rl._int_at_least(1), default=10)
+    p.add_argument("--bees-evals", type=train_rl._int_at_least(1), default=1000)
+    p.add_argument("--out", type=Path, default=Path("results/rl"))
+    p.add_argument("--docs", type=Path, default=Path("docs"))
+    args = p.parse_args(argv)
+    steps = {"sac": args.sac_steps, "ppo": args.ppo_steps}
+    t0 = time.perf_counter()
+    results: dict[str, Any] = {"command": argv, "runs": {}, "fixed": {}}
+    for task in args.tasks:
+        fixed: dict[str, Any] = {}
+        tb = time.perf_counter()
+        g_bees, f_bees = bees_optimum(task, args.bees_evals)
+        bees_s = time.perf_counter() - tb
+        for name, g in (
+            ("paper initial", PAPER_INITIAL),
+            ("paper optimum", PAPER_OPTIMUM),
+            ("Bees", g_bees),
+        ):
+            r = fixed_gains_scores(task, g, args.eval_episodes)
+            mean, std, bad = summary(r)
+            fixed[name] = {"gains": g.as_array().tolist(), "mean": mean, "std": std,
+                           "bad": bad, "n": int(r.size)}  # fmt: skip
+        fixed["Bees"].update(evals=args.bees_evals, f_obj_nominal=f_bees, wall_s=bees_s)
+        results["fixed"][task] = fixed
+        for mode in args.modes:
+            for algo in args.algos:
+                if mode not in getattr(args, f"{algo}_modes"):
+                    continue
+                finals = [train_one(task, mode, algo, s, steps[algo], args) for s in args.seeds]
+                every = np.array(
+                    [np.inf if v is None else -v for f in finals for v in f["returns"]]
+                )  # f_obj of each episode of each seed
+                mean, std, bad = summary(-every)
+                results["runs"][f"{task}/{mode}/{algo}"] = {
+                    "timesteps": finals[0]["timesteps"],
+                    "seeds": args.seeds,
+                    "mean": mean,
+                    "std": std,
+                    "seed_means": [f["mean_return"] for f in finals],
+                    "bad": bad,
+                    "n": int(every.size),
+                    "train_wall_s": float(np.mean([f["train_wall_s"] for f in finals])),
+                    "wall_s": float(np.mean([f["wall_s"] for f in finals])),
+                    "steps_per_s": float(np.mean([f["env_steps_per_s"] for f in finals])),
+                }
+        plot_task(task, results, args, args.docs / "rl" / f"curves_{task}.png")
+    results["wall_s"] = time.perf_counter() - t0
+    write_json(args.docs / "rl" / "results.json", results)
+    doc = args.docs / "rl.md"
+    text = doc.read_text() if doc.exists() else f"# RL baselines\n\n{BEGIN}\n{END}\n"
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    write_atomic(doc, f"{head}{BEGIN}\n{table(results, args)}\n{END}{tail}")
+    print(table(results, args))
+    print(f"wall time {results['wall_s']:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
