@@ -1,24 +1,29 @@
 """The published learning baselines: trains every run, scores fixed gains, writes docs/rl.
 
-    python -m experiments.rl_baselines --tasks paper --seeds 0 1 2 --sac-steps 6000 \\
-        --ppo-steps 12000 --eval-freq 3000 --sac-modes gains offset --out results/rl --docs docs
+    python -m experiments.rl_baselines          # the published set (defaults below)
+
+Defaults: tasks paper, realistic and randomized; PPO in every action mode for 12000 env steps
+(10 episodes), SAC in the gains and offset modes of ``paper`` for 3600 steps; seeds 0, 1, 2;
+an evaluation (10 held-out episodes) every 6000 steps; Bees over 400 evaluations.
 
 Each run is ``python -m experiments.train_rl`` with the same flags (called in this process); a
 run whose ``final.json`` already has its budget is read, not retrained, and a run with a
 checkpoint resumes, so the command can be stopped and started again. Fixed gains are scored on
 the same evaluation episodes as the agents (an ``"offset"`` env with those gains and a zero
 offset is exactly the fixed-gains controller): the paper's initial gains, its optimum and a
-Bees optimum of the task, found by ``bees.minimize`` over ``envs.evaluate`` on the task's
-scenario within ``--bees-evals`` evaluations (Table 1's colony, from the task's ``x0``).
+Bees optimum of the task, found by ``bees.minimize`` over the task's f_obj
+(``envs.tasks.task_objective``: the nominal wall of a randomized task) within ``--bees-evals``
+evaluations (Table 1's colony, from the task's ``x0``).
 
 Writes ``docs/rl/results.json``, ``docs/rl/curves_<task>.png`` and the table between the markers
-of ``docs/rl.md``.
+of ``docs/rl.md``, after each task.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -30,6 +35,7 @@ import envs
 from controllers.gains import ImpedanceGains
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
 from envs.impedance2r_env import ACTION_MODES
+from envs.tasks import task_objective
 from experiments import train_rl
 from experiments.io import write_atomic, write_json
 from experiments.rl_eval import constant_policy, run_episodes, summary
@@ -37,15 +43,18 @@ from experiments.rl_eval import constant_policy, run_episodes, summary
 BEGIN, END = "<!-- rl-table:begin -->", "<!-- rl-table:end -->"
 
 
-def bees_optimum(task: str, max_evals: int, seed: int = 0) -> tuple[ImpedanceGains, float]:
-    """A short Bees run (Table 1's colony) over ``envs.evaluate`` for the task's scenario."""
+def bees_optimum(task: str, max_evals: int, out: Path, seed: int = 0) -> dict[str, Any]:
+    """A short Bees run (Table 1's colony) over the task's f_obj (``task_objective``).
+
+    The result is kept in ``out`` and read back by later calls with the same budget and seed.
+    """
+    cache = out / f"bees-{task}-{max_evals}-{seed}.json"
+    if cache.exists():
+        return json.loads(cache.read_text())
     spec = envs.get_task(task)
-
-    def fun(x: np.ndarray) -> np.ndarray:
-        return envs.evaluate(x, spec.scenario, feedforward=spec.feedforward, threads=1)
-
+    t0 = time.perf_counter()
     res = bees.minimize(
-        fun,
+        lambda x: task_objective(spec, x, threads=1),
         spec.bounds,
         x0=spec.x0.as_array(),
         **TABLE1,
@@ -53,7 +62,15 @@ def bees_optimum(task: str, max_evals: int, seed: int = 0) -> tuple[ImpedanceGai
         seed=seed,
         vectorized=True,
     )
-    return ImpedanceGains.from_array(res.x), float(res.fun)
+    found = {
+        "gains": np.asarray(res.x, dtype=float).tolist(),
+        "f_obj_task": float(res.fun),  # the task's own score (nominal wall when randomized)
+        "evals": max_evals,
+        "seed": seed,
+        "wall_s": time.perf_counter() - t0,
+    }
+    write_json(cache, found)
+    return found
 
 
 def fixed_gains_scores(task: str, gains: ImpedanceGains, n_episodes: int) -> np.ndarray:
@@ -168,42 +185,46 @@ def table(results: dict[str, Any], args: argparse.Namespace) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Trains what is missing, scores the fixed gains and writes docs/rl."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    p.add_argument("--tasks", nargs="+", type=train_rl._task_name, default=["paper"])
+    p.add_argument(
+        "--tasks", nargs="+", type=train_rl._task_name, default=["paper", "realistic", "randomized"]
+    )
+    p.add_argument("--sac-tasks", nargs="+", type=train_rl._task_name, default=["paper"])
     p.add_argument("--modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
     p.add_argument("--algos", nargs="+", choices=train_rl.ALGOS, default=list(train_rl.ALGOS))
     p.add_argument("--sac-modes", nargs="+", choices=ACTION_MODES, default=["gains", "offset"])
     p.add_argument("--ppo-modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
     p.add_argument("--seeds", nargs="+", type=train_rl._int_at_least(0), default=[0, 1, 2])
-    p.add_argument("--sac-steps", type=train_rl._int_at_least(1), default=12000)
-    p.add_argument("--ppo-steps", type=train_rl._int_at_least(1), default=36000)
+    p.add_argument("--sac-steps", type=train_rl._int_at_least(1), default=3600)
+    p.add_argument("--ppo-steps", type=train_rl._int_at_least(1), default=12000)
     p.add_argument("--eval-freq", type=train_rl._int_at_least(1), default=6000)
     p.add_argument("--eval-episodes", type=train_rl._int_at_least(1), default=10)
-    p.add_argument("--bees-evals", type=train_rl._int_at_least(1), default=1000)
+    p.add_argument("--bees-evals", type=train_rl._int_at_least(1), default=400)
     p.add_argument("--out", type=Path, default=Path("results/rl"))
     p.add_argument("--docs", type=Path, default=Path("docs"))
     args = p.parse_args(argv)
     steps = {"sac": args.sac_steps, "ppo": args.ppo_steps}
     t0 = time.perf_counter()
-    results: dict[str, Any] = {"command": argv, "runs": {}, "fixed": {}}
+    cmd = sys.argv[1:] if argv is None else argv
+    results: dict[str, Any] = {"command": cmd, "runs": {}, "fixed": {}}
     for task in args.tasks:
+        found = bees_optimum(task, args.bees_evals, args.out)
         fixed: dict[str, Any] = {}
-        tb = time.perf_counter()
-        g_bees, f_bees = bees_optimum(task, args.bees_evals)
-        bees_s = time.perf_counter() - tb
         for name, g in (
             ("paper initial", PAPER_INITIAL),
             ("paper optimum", PAPER_OPTIMUM),
-            ("Bees", g_bees),
+            ("Bees", ImpedanceGains.from_array(found["gains"])),
         ):
             r = fixed_gains_scores(task, g, args.eval_episodes)
             mean, std, bad = summary(r)
             fixed[name] = {"gains": g.as_array().tolist(), "mean": mean, "std": std,
                            "bad": bad, "n": int(r.size)}  # fmt: skip
-        fixed["Bees"].update(evals=args.bees_evals, f_obj_nominal=f_bees, wall_s=bees_s)
+        fixed["Bees"].update(found)
         results["fixed"][task] = fixed
         for mode in args.modes:
             for algo in args.algos:
-                if mode not in getattr(args, f"{algo}_modes"):
+                if mode not in getattr(args, f"{algo}_modes") or (
+                    algo == "sac" and task not in args.sac_tasks
+                ):
                     continue
                 finals = [train_one(task, mode, algo, s, steps[algo], args) for s in args.seeds]
                 every = np.array(
@@ -223,16 +244,22 @@ def main(argv: list[str] | None = None) -> int:
                     "steps_per_s": float(np.mean([f["env_steps_per_s"] for f in finals])),
                 }
         plot_task(task, results, args, args.docs / "rl" / f"curves_{task}.png")
-    results["wall_s"] = time.perf_counter() - t0
+        publish(results, args, time.perf_counter() - t0)  # after each task: a partial table
+    return 0
+
+
+def publish(results: dict[str, Any], args: argparse.Namespace, wall_s: float) -> None:
+    """Writes docs/rl/results.json and the table between the markers of docs/rl.md."""
+    results["wall_s"] = wall_s
     write_json(args.docs / "rl" / "results.json", results)
+    done = argparse.Namespace(**{**vars(args), "tasks": list(results["fixed"])})
     doc = args.docs / "rl.md"
     text = doc.read_text() if doc.exists() else f"# RL baselines\n\n{BEGIN}\n{END}\n"
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    write_atomic(doc, f"{head}{BEGIN}\n{table(results, args)}\n{END}{tail}")
-    print(table(results, args))
-    print(f"wall time {results['wall_s']:.0f} s")
-    return 0
+    write_atomic(doc, f"{head}{BEGIN}\n{table(results, done)}\n{END}{tail}")
+    print(table(results, done))
+    print(f"wall time so far {wall_s:.0f} s", flush=True)
 
 
 if __name__ == "__main__":

@@ -204,3 +204,33 @@ def test_env_in_sb3_vec_envs_returns_minus_f_obj(vec):
     assert steps == 1200
     np.testing.assert_allclose(total, [-f, -f], rtol=1e-6)  # VecEnv rewards are float32
     assert all(info["TimeLimit.truncated"] for info in infos)
+
+
+def test_randomized_task_trains_on_its_train_split_and_is_scored_on_its_test_split():
+    train = train_rl.env_kwargs_for("randomized", "train", "gains")
+    test = train_rl.env_kwargs_for("randomized", "test", "gains")
+    assert (train["task"], train["split"], test["split"]) == ("randomized", "train", "test")
+    walls = {
+        split: train_rl.env_factory(kw)().unwrapped
+        for split, kw in (("train", train), ("test", test))
+    }
+    for env in walls.values():
+        env.reset(seed=train_rl.EVAL_SEED_BASE)
+    assert walls["train"].scenario != walls["test"].scenario  # other stream, other wall
+
+
+def test_fixed_gains_baseline_equals_evaluate_on_the_same_episode():
+    """rl_baselines scores fixed gains in an offset env with zero offset: the same number
+    ``envs.evaluate`` gives for that episode's wall and noise seed."""
+    from experiments.rl_baselines import fixed_gains_scores
+
+    task = envs.get_task("realistic")
+    (got,) = fixed_gains_scores("realistic", PAPER_OPTIMUM, 1)
+    seed = train_rl.EVAL_SEED_BASE
+    f = envs.evaluate(
+        PAPER_OPTIMUM.as_array()[None],
+        task.scenario_for(seed, "test"),
+        feedforward=task.feedforward,
+        seed=seed,
+    )[0]
+    np.testing.assert_allclose(got, -f, rtol=1e-9)
