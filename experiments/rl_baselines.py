@@ -2,9 +2,10 @@
 
     python -m experiments.rl_baselines          # the published set (defaults below)
 
-Defaults: tasks paper, realistic and randomized; PPO in every action mode for 12000 env steps
-(10 episodes), SAC in the gains and offset modes of ``paper`` for 3600 steps; seeds 0, 1, 2;
-an evaluation (10 held-out episodes) every 6000 steps; Bees over 400 evaluations.
+Defaults (sized to ~45 min on a shared 2-core machine): tasks paper, realistic and randomized;
+PPO for 9600 env steps (8 episodes) in the gains and offset modes of every task and the torque
+mode of ``paper``; SAC in the gains mode of ``paper`` for 3600 steps (3 episodes); seeds 0, 1,
+2; an evaluation of 10 held-out episodes every 4800 steps; Bees over 400 evaluations.
 
 Each run is ``python -m experiments.train_rl`` with the same flags (called in this process); a
 run whose ``final.json`` already has its budget is read, not retrained, and a run with a
@@ -79,7 +80,10 @@ def fixed_gains_scores(task: str, gains: ImpedanceGains, n_episodes: int) -> np.
         task, "test", "offset", fixed_gains=gains.as_array(), objective_window="contact"
     )
     seeds = [train_rl.EVAL_SEED_BASE + i for i in range(n_episodes)]
-    return run_episodes(train_rl.env_factory(kwargs), constant_policy(np.zeros(2)), seeds).returns
+    if train_rl.episodes_identical(task, kwargs):
+        seeds = seeds[:1]  # the same episode from every seed (train_rl.Run.evaluate)
+    r = run_episodes(train_rl.env_factory(kwargs), constant_policy(np.zeros(2)), seeds).returns
+    return np.resize(r, n_episodes)
 
 
 def train_one(
@@ -191,12 +195,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sac-tasks", nargs="+", type=train_rl._task_name, default=["paper"])
     p.add_argument("--modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
     p.add_argument("--algos", nargs="+", choices=train_rl.ALGOS, default=list(train_rl.ALGOS))
-    p.add_argument("--sac-modes", nargs="+", choices=ACTION_MODES, default=["gains", "offset"])
+    p.add_argument("--sac-modes", nargs="+", choices=ACTION_MODES, default=["gains"])
     p.add_argument("--ppo-modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
+    p.add_argument("--torque-tasks", nargs="+", type=train_rl._task_name, default=["paper"])
     p.add_argument("--seeds", nargs="+", type=train_rl._int_at_least(0), default=[0, 1, 2])
     p.add_argument("--sac-steps", type=train_rl._int_at_least(1), default=3600)
-    p.add_argument("--ppo-steps", type=train_rl._int_at_least(1), default=12000)
-    p.add_argument("--eval-freq", type=train_rl._int_at_least(1), default=6000)
+    p.add_argument("--ppo-steps", type=train_rl._int_at_least(1), default=9600)
+    p.add_argument("--eval-freq", type=train_rl._int_at_least(1), default=4800)
     p.add_argument("--eval-episodes", type=train_rl._int_at_least(1), default=10)
     p.add_argument("--bees-evals", type=train_rl._int_at_least(1), default=400)
     p.add_argument("--out", type=Path, default=Path("results/rl"))
@@ -222,8 +227,10 @@ def main(argv: list[str] | None = None) -> int:
         results["fixed"][task] = fixed
         for mode in args.modes:
             for algo in args.algos:
-                if mode not in getattr(args, f"{algo}_modes") or (
-                    algo == "sac" and task not in args.sac_tasks
+                if (
+                    mode not in getattr(args, f"{algo}_modes")
+                    or (algo == "sac" and task not in args.sac_tasks)
+                    or (mode == "torque" and task not in args.torque_tasks)
                 ):
                     continue
                 finals = [train_one(task, mode, algo, s, steps[algo], args) for s in args.seeds]

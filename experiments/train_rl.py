@@ -26,6 +26,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +68,12 @@ def env_kwargs_for(task: str, split: str, action_mode: str, **extra: Any) -> dic
         kwargs["feedforward"] = spec.feedforward
     kwargs.update(extra)
     return kwargs
+
+
+def episodes_identical(task: str, kwargs: Mapping[str, Any]) -> bool:
+    """Whether every reset seed gives the same episode (no wall draws, noise or reset noise)."""
+    spec = envs.get_task(task)
+    return not (spec.randomized or spec.noise_seeds or kwargs.get("reset_noise_scale", 0.0))
 
 
 def env_factory(kwargs: Mapping[str, Any]) -> Callable[[], gym.Env]:
@@ -274,8 +281,18 @@ class Run:
         return act
 
     def evaluate(self) -> EpisodeScores:
-        """Scores the current policy on the held-out seeds (-f_obj per episode)."""
-        return run_episodes(env_factory(self.eval_kwargs), self.policy(), self.eval_seeds)
+        """Scores the current policy on the held-out seeds (-f_obj per episode).
+
+        A task without randomization, noise or reset noise plays the same episode from every
+        seed, so one episode is played and its scores stand for each seed (tested).
+        """
+        seeds = self.eval_seeds
+        if episodes_identical(self.args.task, self.eval_kwargs):
+            one = run_episodes(env_factory(self.eval_kwargs), self.policy(), seeds[:1])
+            return EpisodeScores(
+                *(np.repeat(getattr(one, f.name), len(seeds)) for f in fields(EpisodeScores))
+            )
+        return run_episodes(env_factory(self.eval_kwargs), self.policy(), seeds)
 
     def record(self, scores: EpisodeScores) -> None:
         """Appends one evaluation to evaluations.npz and evaluations.csv."""

@@ -234,3 +234,15 @@ def test_fixed_gains_baseline_equals_evaluate_on_the_same_episode():
         seed=seed,
     )[0]
     np.testing.assert_allclose(got, -f, rtol=1e-9)
+
+
+def test_episodes_identical_only_where_no_seed_changes_the_episode():
+    """Run.evaluate plays one episode for tasks where the seed changes nothing: check both."""
+    action = constant_policy(gains_to_action(PAPER_OPTIMUM, envs.get_task("realistic").bounds))
+    for task, same in (("paper", True), ("realistic", False)):
+        kwargs = train_rl.env_kwargs_for(task, "test", "gains", objective_window="contact")
+        assert train_rl.episodes_identical(task, kwargs) is same
+        r = run_episodes(train_rl.env_factory(kwargs), action, [7, 8]).returns
+        assert bool(r[0] == r[1]) is same
+    assert not train_rl.episodes_identical("paper", {"reset_noise_scale": 0.01})
+    assert not train_rl.episodes_identical("randomized", {})
