@@ -41,7 +41,14 @@ from experiments import train_rl
 from experiments.io import write_atomic, write_json
 from experiments.rl_eval import constant_policy, run_episodes, summary
 
-BEGIN, END = "<!-- rl-table:begin -->", "<!-- rl-table:end -->"
+
+def _markers(section: str) -> tuple[str, str]:
+    tag = "rl-table" if section == "main" else f"rl-table:{section}"
+    return f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
+
+
+def _prefix(section: str) -> str:
+    return "" if section == "main" else f"{section}_"
 
 
 def bees_optimum(task: str, max_evals: int, out: Path, seed: int = 0) -> dict[str, Any]:
@@ -134,19 +141,28 @@ def plot_task(task: str, results: dict[str, Any], args: argparse.Namespace, path
             if f"{task}/{mode}/{algo}" not in results["runs"]:
                 continue
             t, f = _curves(args.out, task, mode, algo, args.seeds)
-            mean, std = np.nanmean(f, axis=0), np.nanstd(f, axis=0)
-            ax.plot(t, mean, color=color, label=f"{algo.upper()} ({len(args.seeds)} seeds)")
-            ax.fill_between(t, np.maximum(mean - std, 1e-3), mean + std, color=color, alpha=0.25)
+            n = len(args.seeds)
+            ax.plot(
+                t, np.nanmean(f, axis=0), color=color, label=f"{algo.upper()}: mean of {n} seeds"
+            )
+            ax.fill_between(t, np.nanmin(f, axis=0), np.nanmax(f, axis=0), color=color, alpha=0.25)
         for name, style in (("paper initial", ":"), ("paper optimum", "--"), ("Bees", "-")):
             v = -results["fixed"][task][name]["mean"]
-            ax.axhline(v, color="k", ls=style, lw=0.9, label=f"{name} gains")
+            ax.axhline(v, color="k", ls=style, lw=0.9, label=f"fixed gains: {name}")
         ax.set_yscale("log")
         ax.set_xlabel("env steps")
         ax.set_title(f"{task}: {mode}")
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("f_obj on held-out episodes (lower is better)")
-    axes[0][-1].legend(fontsize=7)
-    fig.tight_layout()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    for ax in axes[0][1:]:  # every algorithm that appears in any panel
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7, frameon=False)
+    fig.suptitle(f"{task}: band = min..max over seeds", fontsize=9)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -160,7 +176,7 @@ def table(results: dict[str, Any], args: argparse.Namespace) -> str:
     """The markdown table of docs/rl.md."""
     lines = [
         "| task | controller | action mode | env steps per seed | return (−f_obj), mean ± std "
-        "| episodes without contact / diverged | train wall per seed [s] | env steps/s |",
+        "| episodes without contact or diverged | train wall per seed [s] | env steps/s |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for task in args.tasks:
@@ -170,7 +186,7 @@ def table(results: dict[str, Any], args: argparse.Namespace) -> str:
             g = ", ".join(f"{v:.4g}" for v in e["gains"])
             lines.append(
                 f"| {task} | fixed gains: {name} ({g}) | — | — | {_fmt(e['mean'], e['std'])} "
-                f"| {e['bad']} / {e['n']} | — | — |"
+                f"| {e['bad']} of {e['n']} | — | — |"
             )
         for mode in args.modes:
             for algo in args.algos:
@@ -181,7 +197,7 @@ def table(results: dict[str, Any], args: argparse.Namespace) -> str:
                 lines.append(
                     f"| {task} | {algo.upper()} | {mode} | {r['timesteps']} "
                     f"({r['timesteps'] / 1200:.0f} episodes) | {_fmt(r['mean'], r['std'])} "
-                    f"| {r['bad']} / {r['n']} | {r['train_wall_s']:.0f} | {r['steps_per_s']:.0f} |"
+                    f"| {r['bad']} of {r['n']} | {r['train_wall_s']:.0f} | {r['steps_per_s']:.0f} |"
                 )
     return "\n".join(lines)
 
@@ -206,6 +222,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--bees-evals", type=train_rl._int_at_least(1), default=400)
     p.add_argument("--out", type=Path, default=Path("results/rl"))
     p.add_argument("--docs", type=Path, default=Path("docs"))
+    p.add_argument(
+        "--section",
+        default="main",
+        help="names the table's markers in docs/rl.md and the files in docs/rl/ (main: none)",
+    )
     args = p.parse_args(argv)
     steps = {"sac": args.sac_steps, "ppo": args.ppo_steps}
     t0 = time.perf_counter()
@@ -250,7 +271,8 @@ def main(argv: list[str] | None = None) -> int:
                     "wall_s": float(np.mean([f["wall_s"] for f in finals])),
                     "steps_per_s": float(np.mean([f["env_steps_per_s"] for f in finals])),
                 }
-        plot_task(task, results, args, args.docs / "rl" / f"curves_{task}.png")
+        name = f"{_prefix(args.section)}curves_{task}.png"
+        plot_task(task, results, args, args.docs / "rl" / name)
         publish(results, args, time.perf_counter() - t0)  # after each task: a partial table
     return 0
 
@@ -258,13 +280,16 @@ def main(argv: list[str] | None = None) -> int:
 def publish(results: dict[str, Any], args: argparse.Namespace, wall_s: float) -> None:
     """Writes docs/rl/results.json and the table between the markers of docs/rl.md."""
     results["wall_s"] = wall_s
-    write_json(args.docs / "rl" / "results.json", results)
+    write_json(args.docs / "rl" / f"{_prefix(args.section)}results.json", results)
     done = argparse.Namespace(**{**vars(args), "tasks": list(results["fixed"])})
     doc = args.docs / "rl.md"
-    text = doc.read_text() if doc.exists() else f"# RL baselines\n\n{BEGIN}\n{END}\n"
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    write_atomic(doc, f"{head}{BEGIN}\n{table(results, done)}\n{END}{tail}")
+    begin, end = _markers(args.section)
+    text = doc.read_text() if doc.exists() else "# RL baselines\n"
+    if begin not in text:
+        text += f"\n{begin}\n{end}\n"
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    write_atomic(doc, f"{head}{begin}\n{table(results, done)}\n{end}{tail}")
     print(table(results, done))
     print(f"wall time so far {wall_s:.0f} s", flush=True)
 

@@ -1,6 +1,7 @@
 """Training throughput (env steps/s) of SAC and PPO on Impedance2R-v0, SB3 and SBX side by side.
 
     python -m experiments.rl_throughput [--libs sb3 sbx] [--sac-steps 1500] [--ppo-steps 4096]
+    python -m experiments.rl_throughput --scales     # reward and observation scales instead
 
 Each library trains the same algorithm with the same settings (net [64, 64], SAC: batch 256,
 one gradient step per env step after 200 random steps; PPO: n_steps 1024, batch 64, 10 epochs)
@@ -21,7 +22,7 @@ import time
 
 import gymnasium as gym
 
-import envs  # noqa: F401  (registers Impedance2R-v0)
+import envs  # registers Impedance2R-v0
 
 NET = [64, 64]
 
@@ -55,6 +56,36 @@ def steps_per_second(lib: str, name: str, steps: int, seed: int = 0) -> float:
     return steps / (time.perf_counter() - t0)
 
 
+def scales(tasks: tuple[str, ...] = ("paper", "realistic", "randomized")) -> None:
+    """Prints per-step reward and observation spreads under uniform random actions.
+
+    One episode per task and action mode with the training window (``"episode"``), seed 0:
+    the evidence for VecNormalize in ``experiments/hyperparams``.
+    """
+    import numpy as np
+
+    from envs.impedance2r_env import ACTION_MODES, OBSERVATION_NAMES
+
+    for task in tasks:
+        for mode in ACTION_MODES:
+            env = gym.make(envs.ENV_ID, task=task, action_mode=mode, objective_window="episode")
+            obs = [env.reset(seed=0)[0]]
+            env.action_space.seed(0)
+            rewards, done = [], False
+            while not done:
+                o, r, term, trunc, _ = env.step(env.action_space.sample())
+                obs.append(o)
+                rewards.append(r)
+                done = term or trunc
+            r, std = np.array(rewards), np.array(obs).std(axis=0)
+            lo, hi = int(np.argmin(std[:14])), int(np.argmax(std[:14]))
+            print(
+                f"{task:10s} {mode:6s} reward/step mean {r.mean():10.4g} std {r.std():10.4g} "
+                f"return {r.sum():11.4g} | obs std {OBSERVATION_NAMES[lo]} {std[lo]:.3g} .. "
+                f"{OBSERVATION_NAMES[hi]} {std[hi]:.3g}"
+            )
+
+
 def single_thread() -> None:
     """One compute thread for torch and for JAX (set before JAX is imported)."""
     os.environ.setdefault(
@@ -71,8 +102,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--libs", nargs="+", choices=("sb3", "sbx"), default=["sb3", "sbx"])
     p.add_argument("--sac-steps", type=int, default=1500)
     p.add_argument("--ppo-steps", type=int, default=4096)
+    p.add_argument("--scales", action="store_true", help="reward/observation scales instead")
+    p.add_argument(
+        "--default-threads", action="store_true", help="leave torch's and XLA's thread pools"
+    )
     args = p.parse_args(argv)
-    single_thread()
+    if args.scales:
+        scales()
+        return 0
+    if not args.default_threads:
+        single_thread()
     env = gym.make("Impedance2R-v0", action_mode="gains")
     env.reset(seed=0)
     t0 = time.perf_counter()
