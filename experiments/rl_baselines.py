@@ -26,6 +26,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +40,7 @@ from envs.impedance2r_env import ACTION_MODES
 from envs.tasks import task_objective
 from experiments import train_rl
 from experiments.io import write_atomic, write_json
-from experiments.rl_eval import constant_policy, run_episodes, summary
+from experiments.rl_eval import EpisodeScores, constant_policy, run_episodes, summary
 
 
 def _markers(section: str) -> tuple[str, str]:
@@ -81,16 +82,16 @@ def bees_optimum(task: str, max_evals: int, out: Path, seed: int = 0) -> dict[st
     return found
 
 
-def fixed_gains_scores(task: str, gains: ImpedanceGains, n_episodes: int) -> np.ndarray:
-    """-f_obj of fixed ``gains`` on the agents' evaluation episodes of ``task``."""
+def fixed_gains_scores(task: str, gains: ImpedanceGains, n_episodes: int) -> EpisodeScores:
+    """Scores of fixed ``gains`` on the agents' evaluation episodes of ``task``."""
     kwargs = train_rl.env_kwargs_for(
         task, "test", "offset", fixed_gains=gains.as_array(), objective_window="contact"
     )
     seeds = [train_rl.EVAL_SEED_BASE + i for i in range(n_episodes)]
     if train_rl.episodes_identical(task, kwargs):
         seeds = seeds[:1]  # the same episode from every seed (train_rl.Run.evaluate)
-    r = run_episodes(train_rl.env_factory(kwargs), constant_policy(np.zeros(2)), seeds).returns
-    return np.resize(r, n_episodes)
+    sc = run_episodes(train_rl.env_factory(kwargs), constant_policy(np.zeros(2)), seeds)
+    return EpisodeScores(*(np.resize(getattr(sc, f.name), n_episodes) for f in fields(sc)))
 
 
 def train_one(
@@ -176,8 +177,9 @@ def table(results: dict[str, Any], args: argparse.Namespace) -> str:
     """The markdown table of docs/rl.md."""
     lines = [
         "| task | controller | action mode | env steps per seed | return (−f_obj), mean ± std "
-        "| episodes without contact or diverged | train wall per seed [s] | env steps/s |",
-        "|---|---|---|---|---|---|---|---|",
+        "| episodes without contact or diverged | first contact [s] | train wall per seed [s] "
+        "| env steps/s |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for task in args.tasks:
         fixed = results["fixed"][task]
@@ -186,7 +188,7 @@ def table(results: dict[str, Any], args: argparse.Namespace) -> str:
             g = ", ".join(f"{v:.4g}" for v in e["gains"])
             lines.append(
                 f"| {task} | fixed gains: {name} ({g}) | — | — | {_fmt(e['mean'], e['std'])} "
-                f"| {e['bad']} of {e['n']} | — | — |"
+                f"| {e['bad']} of {e['n']} | {e['t1']:.2f} | — | — |"
             )
         for mode in args.modes:
             for algo in args.algos:
@@ -197,7 +199,8 @@ def table(results: dict[str, Any], args: argparse.Namespace) -> str:
                 lines.append(
                     f"| {task} | {algo.upper()} | {mode} | {r['timesteps']} "
                     f"({r['timesteps'] / 1200:.0f} episodes) | {_fmt(r['mean'], r['std'])} "
-                    f"| {r['bad']} of {r['n']} | {r['train_wall_s']:.0f} | {r['steps_per_s']:.0f} |"
+                    f"| {r['bad']} of {r['n']} | {r['t1']:.2f} | {r['train_wall_s']:.0f} "
+                    f"| {r['steps_per_s']:.0f} |"
                 )
     return "\n".join(lines)
 
@@ -240,10 +243,10 @@ def main(argv: list[str] | None = None) -> int:
             ("paper optimum", PAPER_OPTIMUM),
             ("Bees", ImpedanceGains.from_array(found["gains"])),
         ):
-            r = fixed_gains_scores(task, g, args.eval_episodes)
-            mean, std, bad = summary(r)
-            fixed[name] = {"gains": g.as_array().tolist(), "mean": mean, "std": std,
-                           "bad": bad, "n": int(r.size)}  # fmt: skip
+            sc = fixed_gains_scores(task, g, args.eval_episodes)
+            mean, std, bad = summary(sc.returns)
+            fixed[name] = {"gains": g.as_array().tolist(), "mean": mean, "std": std, "bad": bad,
+                           "n": int(sc.returns.size), "t1": float(np.nanmean(sc.t1))}  # fmt: skip
         fixed["Bees"].update(found)
         results["fixed"][task] = fixed
         for mode in args.modes:
@@ -270,6 +273,9 @@ def main(argv: list[str] | None = None) -> int:
                     "train_wall_s": float(np.mean([f["train_wall_s"] for f in finals])),
                     "wall_s": float(np.mean([f["wall_s"] for f in finals])),
                     "steps_per_s": float(np.mean([f["env_steps_per_s"] for f in finals])),
+                    "t1": float(
+                        np.nanmean([np.nan if v is None else v for f in finals for v in f["t1"]])
+                    ),
                 }
         name = f"{_prefix(args.section)}curves_{task}.png"
         plot_task(task, results, args, args.docs / "rl" / name)

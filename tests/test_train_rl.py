@@ -225,7 +225,7 @@ def test_fixed_gains_baseline_equals_evaluate_on_the_same_episode():
     from experiments.rl_baselines import fixed_gains_scores
 
     task = envs.get_task("realistic")
-    (got,) = fixed_gains_scores("realistic", PAPER_OPTIMUM, 1)
+    (got,) = fixed_gains_scores("realistic", PAPER_OPTIMUM, 1).returns
     seed = train_rl.EVAL_SEED_BASE
     f = envs.evaluate(
         PAPER_OPTIMUM.as_array()[None],
