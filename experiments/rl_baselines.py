@@ -52,18 +52,36 @@ def _prefix(section: str) -> str:
     return "" if section == "main" else f"{section}_"
 
 
-def bees_optimum(task: str, max_evals: int, out: Path, seed: int = 0) -> dict[str, Any]:
+def bees_optimum(
+    task: str, max_evals: int, out: Path, seed: int = 0, train_walls: int = 0
+) -> dict[str, Any]:
     """A short Bees run (Table 1's colony) over the task's f_obj (``task_objective``).
 
-    The result is kept in ``out`` and read back by later calls with the same budget and seed.
+    With ``train_walls`` > 0 (a randomized task) the objective is instead the mean f_obj over
+    the first ``train_walls`` walls of the train split: gains tuned for the distribution the
+    agents train on, not for the nominal wall. The result is kept in ``out`` and read back by
+    later calls with the same arguments.
     """
-    cache = out / f"bees-{task}-{max_evals}-{seed}.json"
+    cache = (
+        out / f"bees-{task}-{max_evals}-{seed}{f'-walls{train_walls}' if train_walls else ''}.json"
+    )
     if cache.exists():
         return json.loads(cache.read_text())
     spec = envs.get_task(task)
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        if not train_walls:
+            return task_objective(spec, x, threads=1)
+        runs = [
+            envs.evaluate(x, spec.scenario_for(s, "train"), feedforward=spec.feedforward,
+                          threads=1, seed=s)
+            for s in range(train_walls)
+        ]  # fmt: skip
+        return np.mean(runs, axis=0)
+
     t0 = time.perf_counter()
     res = bees.minimize(
-        lambda x: task_objective(spec, x, threads=1),
+        fun,
         spec.bounds,
         x0=spec.x0.as_array(),
         **TABLE1,
@@ -73,9 +91,10 @@ def bees_optimum(task: str, max_evals: int, out: Path, seed: int = 0) -> dict[st
     )
     found = {
         "gains": np.asarray(res.x, dtype=float).tolist(),
-        "f_obj_task": float(res.fun),  # the task's own score (nominal wall when randomized)
+        "f_obj_task": float(res.fun),  # the objective it minimised
         "evals": max_evals,
         "seed": seed,
+        "train_walls": train_walls,
         "wall_s": time.perf_counter() - t0,
     }
     write_json(cache, found)
@@ -147,9 +166,10 @@ def plot_task(task: str, results: dict[str, Any], args: argparse.Namespace, path
                 t, np.nanmean(f, axis=0), color=color, label=f"{algo.upper()}: mean of {n} seeds"
             )
             ax.fill_between(t, np.nanmin(f, axis=0), np.nanmax(f, axis=0), color=color, alpha=0.25)
-        for name, style in (("paper initial", ":"), ("paper optimum", "--"), ("Bees", "-")):
-            v = -results["fixed"][task][name]["mean"]
-            ax.axhline(v, color="k", ls=style, lw=0.9, label=f"fixed gains: {name}")
+        styles = {"paper initial": ":", "paper optimum": "--", "Bees": "-"}
+        for name, e in results["fixed"][task].items():
+            ax.axhline(-e["mean"], color="k", ls=styles.get(name, "-."), lw=0.9,
+                       label=f"fixed gains: {name}")  # fmt: skip
         ax.set_yscale("log")
         ax.set_xlabel("env steps")
         ax.set_title(f"{task}: {mode}")
@@ -183,8 +203,7 @@ def table(results: dict[str, Any], args: argparse.Namespace) -> str:
     ]
     for task in args.tasks:
         fixed = results["fixed"][task]
-        for name in ("paper initial", "paper optimum", "Bees"):
-            e = fixed[name]
+        for name, e in fixed.items():
             g = ", ".join(f"{v:.4g}" for v in e["gains"])
             lines.append(
                 f"| {task} | fixed gains: {name} ({g}) | — | — | {_fmt(e['mean'], e['std'])} "
@@ -223,6 +242,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-freq", type=train_rl._int_at_least(1), default=4800)
     p.add_argument("--eval-episodes", type=train_rl._int_at_least(1), default=10)
     p.add_argument("--bees-evals", type=train_rl._int_at_least(1), default=400)
+    p.add_argument(
+        "--bees-train-walls",
+        type=train_rl._int_at_least(0),
+        default=5,
+        help="randomized tasks: also Bees over the mean f_obj of this many train walls",
+    )
     p.add_argument("--out", type=Path, default=Path("results/rl"))
     p.add_argument("--docs", type=Path, default=Path("docs"))
     p.add_argument(
@@ -236,18 +261,26 @@ def main(argv: list[str] | None = None) -> int:
     cmd = sys.argv[1:] if argv is None else argv
     results: dict[str, Any] = {"command": cmd, "runs": {}, "fixed": {}}
     for task in args.tasks:
-        found = bees_optimum(task, args.bees_evals, args.out)
-        fixed: dict[str, Any] = {}
-        for name, g in (
+        found = {"Bees": bees_optimum(task, args.bees_evals, args.out)}
+        candidates = [
             ("paper initial", PAPER_INITIAL),
             ("paper optimum", PAPER_OPTIMUM),
-            ("Bees", ImpedanceGains.from_array(found["gains"])),
-        ):
+            ("Bees", ImpedanceGains.from_array(found["Bees"]["gains"])),
+        ]
+        if envs.get_task(task).randomized and args.bees_train_walls:
+            name = f"Bees over {args.bees_train_walls} train walls"
+            found[name] = bees_optimum(
+                task, args.bees_evals, args.out, train_walls=args.bees_train_walls
+            )
+            candidates.append((name, ImpedanceGains.from_array(found[name]["gains"])))
+        fixed: dict[str, Any] = {}
+        for name, g in candidates:
             sc = fixed_gains_scores(task, g, args.eval_episodes)
             mean, std, bad = summary(sc.returns)
             fixed[name] = {"gains": g.as_array().tolist(), "mean": mean, "std": std, "bad": bad,
                            "n": int(sc.returns.size), "t1": float(np.nanmean(sc.t1))}  # fmt: skip
-        fixed["Bees"].update(found)
+        for name, info in found.items():
+            fixed[name].update(info)
         results["fixed"][task] = fixed
         for mode in args.modes:
             for algo in args.algos:
