@@ -155,7 +155,7 @@ def plot_task(task: str, results: dict[str, Any], args: argparse.Namespace, path
     import matplotlib.pyplot as plt
 
     modes = [m for m in args.modes if any(k.startswith(f"{task}/{m}/") for k in results["runs"])]
-    fig, axes = plt.subplots(1, len(modes), figsize=(4.2 * len(modes), 3.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(modes), figsize=(4.2 * len(modes), 3.9), squeeze=False)
     for ax, mode in zip(axes[0], modes, strict=True):
         for algo, color in (("sac", "tab:blue"), ("ppo", "tab:orange")):
             if f"{task}/{mode}/{algo}" not in results["runs"]:
@@ -181,9 +181,9 @@ def plot_task(task: str, results: dict[str, Any], args: argparse.Namespace, path
             if lab not in labels:
                 handles.append(h)
                 labels.append(lab)
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7, frameon=False)
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
     fig.suptitle(f"{task}: band = min..max over seeds", fontsize=9)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.tight_layout(rect=(0, 0.17, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80)
     plt.close(fig)
