@@ -32,15 +32,15 @@ from typing import Any
 
 import numpy as np
 
-import bees
 import envs
 from controllers.gains import ImpedanceGains
-from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
+from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM
 from envs.impedance2r_env import ACTION_MODES
 from envs.tasks import task_objective
 from experiments import train_rl
 from experiments.io import write_atomic, write_json
 from experiments.rl_eval import EpisodeScores, constant_policy, run_episodes, summary
+from experiments.tuning import tune_gains
 
 
 def _markers(section: str) -> tuple[str, str]:
@@ -80,15 +80,7 @@ def bees_optimum(
         return np.mean(runs, axis=0)
 
     t0 = time.perf_counter()
-    res = bees.minimize(
-        fun,
-        spec.bounds,
-        x0=spec.x0.as_array(),
-        **TABLE1,
-        max_evals=max_evals,
-        seed=seed,
-        vectorized=True,
-    )
+    res = tune_gains(spec, max_evals, seed=seed, objective=fun)
     found = {
         "gains": np.asarray(res.x, dtype=float).tolist(),
         "f_obj_task": float(res.fun),  # the objective it minimised
