@@ -68,13 +68,13 @@ def main() -> None:
         ("bare mj_step (C loop, limit)", t_bare),
         ("evaluate, 1 thread", t_one),
         (f"evaluate, {threads} threads", t_all),
-        ("python reference (simulate)", t_py),
+        ("Python controller (simulate)", t_py),
     ):
         print(f"{label:<34}{t * 1e6:>10.2f}{t * n * 1e3:>12.1f}")
     print()
     print(f"evaluate 1 thread / bare           {t_one / t_bare:6.2f}x   (target <= 1.10)")
     print(f"throughput {threads} threads / 1 thread   {t_one / t_all:6.2f}x   (target >= 1.80)")
-    print(f"python reference / evaluate all    {t_py / t_all:6.2f}x   (target >= 6)")
+    print(f"Python controller / evaluate all   {t_py / t_all:6.2f}x   (target >= 6)")
     print(f"18243 evaluations (the paper's budget) at {threads} threads: {18243 * n * t_all:.0f} s")
 
 
