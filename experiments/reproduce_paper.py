@@ -157,23 +157,16 @@ def parse_args(argv: list[str] | None) -> Settings:
         help="checkpoint and stop after this many cycles (go on later with --resume)",
     )
     a = p.parse_args(argv)
-    evals = a.evals if a.evals is not None else (QUICK["evals"] if a.quick else paper.EVALUATIONS)
-    ablation = (
-        a.ablation_evals
-        if a.ablation_evals is not None
-        else QUICK["ablation_evals"]
-        if a.quick
-        else DEFAULT_ABLATION_EVALS
-    )
+
+    def budget(value: int | None, key: str, default: int) -> int:
+        """A flag's value, else its --quick value, else its default."""
+        return value if value is not None else (QUICK[key] if a.quick else default)
+
+    evals = budget(a.evals, "evals", paper.EVALUATIONS)
+    ablation = budget(a.ablation_evals, "ablation_evals", DEFAULT_ABLATION_EVALS)
+    wide = budget(a.wide_evals, "wide_evals", DEFAULT_WIDE_EVALS)
     if evals < TABLE1["n"]:
         p.error(f"--evals {evals} is invalid: at least {TABLE1['n']} (one initial population)")
-    wide = (
-        a.wide_evals
-        if a.wide_evals is not None
-        else QUICK["wide_evals"]
-        if a.quick
-        else DEFAULT_WIDE_EVALS
-    )
     if a.task not in TASKS:
         p.error(f"--task {a.task!r} is invalid: one of {', '.join(TASKS)}")
     if wide != 0 and wide < TABLE1["n"]:
