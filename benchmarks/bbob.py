@@ -40,6 +40,9 @@ from typing import Any
 
 import numpy as np
 
+import bees
+from experiments.optimizers import OPTIMIZERS, BudgetExhausted, run_optimizer
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -52,16 +55,9 @@ INSTANCES = (1, 2, 3, 4, 5)
 FUNCTIONS = tuple(range(1, 25))
 
 
-SOLVERS: tuple[str, ...] = (
-    "bees",
-    "bees-pypi",
-    "niapy-bees",
-    "mealpy-bees",
-    "cmaes",
-    "de",
-    "random",
-)
-"""The solvers of issue 11 (experiments.optimizers adapters; its ``tpe`` is left out here)."""
+#: The solvers of issue 11: the adapters of experiments.optimizers less ``tpe`` (a
+#: hyperparameter sampler, not a BBOB peer).
+SOLVERS: tuple[str, ...] = tuple(name for name in OPTIMIZERS if name != "tpe")
 
 BEES_VARIANTS: dict[str, dict[str, Any]] = {
     # The fixed defaults before issue 11, and bees-algorithm's shrink and stlim.
@@ -131,9 +127,6 @@ def solve(solver: str, problem: Any, budget: int, seed: int) -> int:
     Returns:
         The number of restarts (0 when the first run used the budget or hit the target).
     """
-    import bees
-    from experiments.optimizers import BudgetExhausted, run_optimizer
-
     box = np.c_[problem.lower_bounds, problem.upper_bounds].astype(float)
 
     def fun(x: np.ndarray) -> np.ndarray:

@@ -160,7 +160,13 @@ class TwinTrajectory:
 def eq6_terms(
     q: tuple[float, float], qd: tuple[float, float], scenario: Scenario
 ) -> tuple[tuple[float, float, float], tuple[float, float], tuple[float, float]]:
-    """Mass matrix (M11, M12, M22), velocity terms h and gravity g of the corrected Eq. 6."""
+    """Mass matrix (M11, M12, M22), velocity terms h and gravity g of the corrected Eq. 6.
+
+    Two typos of the printed Eq. 6 are fixed: tau2's last term multiplies theta2_ddot (printed:
+    theta2_dot^2), and tau1's theta2_ddot coefficient is 1/2 m2 L2 (L1 cos q2 + 2/3 L2) (printed
+    without the 1/2), the value that the energy of Eq. 2 gives and that makes the mass matrix
+    symmetric. tests/test_model.py checks it against MuJoCo's inverse dynamics to 1e-9.
+    """
     (l1, l2), (m1, m2), grav = scenario.link_lengths, scenario.link_masses, scenario.gravity
     c2, s2 = math.cos(q[1]), math.sin(q[1])
     m11 = m1 * l1**2 / 3.0 + m2 * (l1**2 + l2**2 / 3.0 + l1 * l2 * c2)

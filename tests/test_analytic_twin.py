@@ -1,6 +1,4 @@
-"""The analytic twin: Eq. 6 against MuJoCo, the wall laws, contact events, fidelity to simulate."""
-
-import copy
+"""The analytic twin: mass matrix, wall laws, contact events, fidelity (its Eq. 6: test_model)."""
 
 import mujoco
 import numpy as np
@@ -15,49 +13,12 @@ from experiments.analytic_twin import (
     compare_with_mujoco,
     effective_mass,
     eq6_terms,
-    eq6_torques,
     mujoco_equivalent_kc,
     twin_simulate,
 )
 
 #: A shortened task (3 s instead of 12 s) for the Kelvin-Voigt tests; same geometry and push.
 SHORT = Scenario(t_contact=1.5, t_push=0.5, t_slide=1.0)
-
-
-def _mujoco_inverse(model, q, qd, qdd):
-    m = copy.copy(model)
-    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    d = mujoco.MjData(m)
-    d.qpos[:], d.qvel[:], d.qacc[:] = q, qd, qdd
-    mujoco.mj_inverse(m, d)
-    return d.qfrc_inverse.copy()
-
-
-@pytest.mark.parametrize(
-    "scenario",
-    [
-        Scenario(),
-        Scenario(
-            link_lengths=(0.8, 0.6),
-            link_masses=(3.0, 2.0),
-            wall_distance=0.9,
-            b_below=0.1,
-            c_above=0.3,
-            approach=0.3,
-        ),
-    ],
-)
-def test_eq6_matches_mujoco_inverse_dynamics(scenario):
-    model = make_model(scenario)
-    rng = np.random.default_rng(3)
-    for _ in range(100):
-        q, qd, qdd = rng.uniform(-np.pi, np.pi, 2), rng.normal(0, 3, 2), rng.normal(0, 10, 2)
-        np.testing.assert_allclose(
-            eq6_torques(q, qd, qdd, scenario),
-            _mujoco_inverse(model, q, qd, qdd),
-            rtol=1e-9,
-            atol=1e-9,
-        )
 
 
 def test_eq6_mass_matrix_is_mujocos():

@@ -8,32 +8,7 @@ import pytest
 
 from envs import Scenario, make_model
 from envs.model import sensor_slice
-
-
-def eq6_torques(q, qd, qdd, l1=1.0, l2=1.0, m1=5.0, m2=5.0, g=9.81):
-    """The paper's Eq. 6 with both of its typos fixed.
-
-    tau2's last term multiplies theta2_ddot (printed: theta2_dot^2); and tau1's theta2_ddot
-    coefficient is 1/2 m2 L2 (L1 cos q2 + 2/3 L2) (printed without the 1/2), the value that the
-    energy of Eq. 2 gives and that makes the mass matrix symmetric (it equals tau2's theta1_ddot
-    coefficient).
-    """
-    c2, s2 = np.cos(q[1]), np.sin(q[1])
-    m12 = 0.5 * m2 * l2 * (l1 * c2 + 2.0 / 3.0 * l2)
-    tau1 = (
-        (m1 * l1**2 / 3 + m2 * (l1**2 + l2**2 / 3 + l1 * l2 * c2)) * qdd[0]
-        + m12 * qdd[1]
-        - m2 * l1 * l2 * s2 * (qd[0] * qd[1] + 0.5 * qd[1] ** 2)
-        + 0.5 * (m1 + 2 * m2) * g * l1 * np.cos(q[0])
-        + 0.5 * m2 * g * l2 * np.cos(q[0] + q[1])
-    )
-    tau2 = (
-        m12 * qdd[0]
-        + 0.5 * m2 * l1 * l2 * s2 * qd[0] ** 2
-        + m2 * l2**2 / 3 * qdd[1]
-        + 0.5 * m2 * g * l2 * np.cos(q[0] + q[1])
-    )
-    return np.array([tau1, tau2])
+from experiments.analytic_twin import eq6_torques  # the corrected Eq. 6 (module docstring)
 
 
 def _inverse(model, q, qd, qdd):
@@ -50,7 +25,7 @@ def test_inverse_dynamics_matches_eq6(model):
     for _ in range(200):
         q, qd, qdd = rng.uniform(-np.pi, np.pi, 2), rng.normal(0, 3, 2), rng.normal(0, 10, 2)
         np.testing.assert_allclose(
-            _inverse(model, q, qd, qdd), eq6_torques(q, qd, qdd), rtol=1e-9, atol=1e-9
+            _inverse(model, q, qd, qdd), eq6_torques(q, qd, qdd, Scenario()), rtol=1e-9, atol=1e-9
         )
 
 
@@ -69,7 +44,7 @@ def test_inverse_dynamics_matches_eq6_for_other_links():
         q, qd, qdd = rng.uniform(-np.pi, np.pi, 2), rng.normal(0, 3, 2), rng.normal(0, 10, 2)
         np.testing.assert_allclose(
             _inverse(model, q, qd, qdd),
-            eq6_torques(q, qd, qdd, 0.8, 0.6, 3.0, 2.0),
+            eq6_torques(q, qd, qdd, s),
             rtol=1e-9,
             atol=1e-9,
         )
@@ -78,7 +53,7 @@ def test_inverse_dynamics_matches_eq6_for_other_links():
 def test_printed_eq6_typo_would_fail(model):
     """The printed tau2 (theta2_dot^2 as its last term) is measurably not the model's dynamics."""
     q, qd, qdd = np.array([0.3, -1.1]), np.array([0.5, 2.0]), np.array([1.0, 3.0])
-    fixed = eq6_torques(q, qd, qdd)
+    fixed = eq6_torques(q, qd, qdd, Scenario())
     printed_tau2 = fixed[1] - 5.0 / 3.0 * qdd[1] + 5.0 / 3.0 * qd[1] ** 2
     assert abs(printed_tau2 - _inverse(model, q, qd, qdd)[1]) > 1.0
 
