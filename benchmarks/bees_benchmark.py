@@ -54,6 +54,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import bees
 from bees.problems import PROBLEMS, STANDARD, Problem
 from controllers.paper import TABLE1
+from experiments.optimizers import BudgetExhausted, Counter
 
 TOL = 1e-3
 
@@ -72,40 +73,15 @@ TUNED = {"n": 6, "m": 4, "e": 2, "nep": 6, "nsp": 3, "ngh": 0.1}
 """Best single setting of ``--colony-sweep`` (all solvable problems, fewest evaluations)."""
 
 
-class BudgetExhausted(Exception):
-    """Raised by :class:`Counter` when an optimizer asks for more than the budget."""
+def _counter(problem: Problem, budget: int) -> Counter:
+    """The league's evaluation counter (exact budget, best-so-far history) on a problem."""
+    return Counter(problem.fun, problem.dim, budget, vectorized=True)
 
 
-class Counter:
-    """Vectorized objective wrapper: counts evaluations, cuts at the budget, tracks the best."""
-
-    def __init__(self, problem: Problem, budget: int) -> None:
-        self.problem = problem
-        self.budget = budget
-        self.nfev = 0
-        self.best = np.inf
-        self.hit: int | None = None
-
-    def __call__(self, x: Any) -> np.ndarray:
-        x = np.atleast_2d(np.asarray(x, dtype=float))
-        room = self.budget - self.nfev
-        if room <= 0:
-            raise BudgetExhausted
-        cut = x.shape[0] > room
-        if cut:
-            x = x[:room]
-        f = np.asarray(self.problem.fun(x), dtype=float)
-        f = np.where(np.isfinite(f), f, np.inf)
-        running = np.minimum.accumulate(f)
-        if self.hit is None:
-            idx = np.flatnonzero(running - self.problem.f_opt <= TOL)
-            if idx.size:
-                self.hit = self.nfev + int(idx[0]) + 1
-        self.best = min(self.best, float(running[-1]))
-        self.nfev += x.shape[0]
-        if cut:
-            raise BudgetExhausted
-        return f
+def _error_and_hit(counter: Counter, problem: Problem) -> tuple[float, int | None]:
+    """Final error f - f*, and the first evaluation within ``TOL`` of f* (None if never)."""
+    hit = next((n for n, f in counter.history if f - problem.f_opt <= TOL), None)
+    return counter.best_f - problem.f_opt, hit
 
 
 # ---------------------------------------------------------------------------- optimizers
@@ -246,10 +222,10 @@ class Cell:
 def _one(job: tuple[str, str, int, int, bool, str]) -> tuple[str, str, int, float, int | None]:
     opt_name, prob_name, budget, seed, with_pypi, suite = job
     problem = SUITES[suite][prob_name]
-    counter = Counter(problem, budget)
+    counter = _counter(problem, budget)
     optimizers(with_pypi)[opt_name](problem, budget, seed, counter)
     assert counter.nfev <= budget
-    return opt_name, prob_name, seed, counter.best - problem.f_opt, counter.hit
+    return opt_name, prob_name, seed, *_error_and_hit(counter, problem)
 
 
 def _summarise(rows: list[tuple[float, int | None]]) -> Cell:
@@ -359,9 +335,9 @@ def overhead(evals: int, with_pypi: bool, repeats: int = 3) -> None:
 def _sweep_one(job: tuple[dict[str, Any], str, int, int]) -> tuple[str, str, float, int | None]:
     params, prob_name, budget, seed = job
     problem = PROBLEMS[prob_name]
-    counter = Counter(problem, budget)
+    counter = _counter(problem, budget)
     run_bees(params)(problem, budget, seed, counter)
-    return repr(params), prob_name, counter.best - problem.f_opt, counter.hit
+    return repr(params), prob_name, *_error_and_hit(counter, problem)
 
 
 def sweep(configs: list[dict[str, Any]], seeds: int, quick: bool, jobs: int) -> None:
