@@ -151,6 +151,19 @@ def check_shrink(shrink: Any) -> float | str:
     return value
 
 
+def check_grow(grow: Any) -> float | str:
+    """Check ``grow >= 1`` (1 disables widening an improving patch) or ``"auto"``."""
+    if isinstance(grow, str) and grow == "auto":
+        return "auto"
+    try:
+        value = float(grow)
+    except (TypeError, ValueError):
+        raise BeesValueError(f"grow must be 'auto' or a number >= 1, got {grow!r}") from None
+    if not 1.0 <= value < np.inf:
+        raise BeesValueError(f"grow must be 'auto' or a finite number >= 1, got {grow!r}")
+    return value
+
+
 def check_stlim(stlim: Any) -> int | str | None:
     """Check ``stlim >= 1``, ``"auto"`` or ``None`` (``None`` disables site abandonment)."""
     if stlim is None:

@@ -13,8 +13,10 @@ The algorithm is the basic Bees Algorithm of Pham et al. (2006) with the two opt
    package does: a site near the boundary puts recruits exactly on it), or sampled in the
    patch intersected with the bounds (``clip=False``). The remaining ``n - m`` bees scout
    uniformly at random. All of a cycle's candidates form **one batch**.
-4. A site moves to the best bee of its patch only if that bee is strictly better.
-   Otherwise (Pham & Castellani 2009) its patch shrinks, ``h <- shrink * h``, and its
+4. A site moves to the best bee of its patch only if that bee is strictly better, and its
+   patch then widens, ``h <- min(grow * h, upper - lower)`` (``grow=1``: it keeps its size,
+   the standard Bees Algorithm). Otherwise (Pham & Castellani 2009) its patch shrinks,
+   ``h <- shrink * h``, and its
    stagnation counter grows; after ``stlim`` cycles without improvement the site is abandoned:
    it ranks worst and is replaced by a random scout (if more sites are abandoned in one cycle
    than there are scouts, the leftover abandoned patches send all their bees scouting at
@@ -30,7 +32,8 @@ cycle, which suits batched simulators.
 ``j`` is ``ngh * (upper[j] - lower[j])``, so one ``ngh`` suits parameters with very different
 ranges (the paper's gains span [0, 30] and [0, 5]); ``ngh_mode="absolute"`` takes ``ngh``
 (a scalar or one value per dimension) as the half-width itself. A site found by a scout
-starts with the initial half-width; a site that moves keeps its current (shrunk) one.
+starts with the initial half-width; a site that moves keeps its current one, widened by
+``grow``.
 
 **Defaults for shrink and stlim** (``DEFAULT_SHRINK = DEFAULT_STLIM = "auto"``): both follow
 the evaluation budget (``budget``; :func:`bees.minimize` passes its ``max_evals``), see
@@ -44,6 +47,15 @@ evidence for the rule (BBOB, ``benchmarks/bbob.py``, and the standard functions 
 ``benchmarks/bees_benchmark.py --standard``) is in ``docs/bbob.md`` and
 ``benchmarks/README.md``. Numbers still work: ``stlim=None`` disables abandonment,
 ``shrink=1`` disables shrinking.
+
+**Widening an improving patch** (``DEFAULT_GROW = "auto"``, ``grow = 1 / shrink``,
+:func:`bees.schedule.auto_grow`): without it a patch can only narrow, so a site on a slope or
+in a valley crawls at the size its patch had when it got there, and a site whose patch has
+narrowed cannot leave a local basin. With it the patch size follows the success rate (the
+step-size rule of evolution strategies): on BBOB at d = 5 and 10 it was the change that
+brought the Table 1 colony level with, or ahead of, the bees-algorithm package (tuning
+instances disjoint from the published ones; ``docs/bbob.md``). ``grow=1`` restores the
+earlier behaviour.
 
 **Non-finite values.** NaN, +inf and -inf returned by the objective are all treated as +inf:
 they rank worst and never become the best-so-far.
@@ -65,6 +77,7 @@ from bees._validation import (
     check_bool,
     check_bounds,
     check_colony,
+    check_grow,
     check_ngh,
     check_optional_int,
     check_shrink,
@@ -72,15 +85,18 @@ from bees._validation import (
     check_x0,
 )
 from bees.exceptions import BeesValueError
-from bees.schedule import DEFAULT_EVALS_PER_DIM, auto_shrink, auto_stlim
+from bees.schedule import DEFAULT_EVALS_PER_DIM, auto_grow, auto_shrink, auto_stlim
 
-__all__ = ["DEFAULT_SHRINK", "DEFAULT_STLIM", "BeesAlgorithm"]
+__all__ = ["DEFAULT_GROW", "DEFAULT_SHRINK", "DEFAULT_STLIM", "BeesAlgorithm"]
 
 DEFAULT_SHRINK = "auto"
 """Default patch shrink factor: derived from the budget (:func:`bees.schedule.auto_shrink`)."""
 
 DEFAULT_STLIM = "auto"
 """Default abandonment limit: derived from the shrink factor (:func:`bees.schedule.auto_stlim`)."""
+
+DEFAULT_GROW = "auto"
+"""Default widening of an improving patch: ``1 / shrink`` (:func:`bees.schedule.auto_grow`)."""
 
 _STATE_VERSION = 1
 _INF = np.inf
@@ -154,6 +170,9 @@ class BeesAlgorithm:
             (``1`` disables shrinking), or ``"auto"`` (default): derived from ``budget``.
         stlim: Non-improving cycles after which a site is abandoned (``>= 1``), ``None``
             to disable abandonment, or ``"auto"`` (default): derived from the shrink factor.
+        grow: Factor ``>= 1`` by which the patch of a site that moved widens (capped at the
+            box's range; ``1`` keeps its size, the standard Bees Algorithm), or ``"auto"``
+            (default): ``1 / shrink``.
         budget: The number of evaluations the run is expected to last (``>= 1``); only
             ``shrink="auto"`` uses it. ``None`` assumes ``10_000 * d``.
         clip: Sample recruits in the whole patch and clip them to the bounds (default; a
@@ -193,6 +212,7 @@ class BeesAlgorithm:
         ngh_mode: Literal["relative", "absolute"] = "relative",
         shrink: float | str = DEFAULT_SHRINK,
         stlim: int | str | None = DEFAULT_STLIM,
+        grow: float | str = DEFAULT_GROW,
         seed: int | np.random.Generator | None = None,
         budget: int | None = None,
         clip: bool = True,
@@ -207,6 +227,7 @@ class BeesAlgorithm:
         self.ngh_mode = ngh_mode
         self._shrink_arg = check_shrink(shrink)
         self._stlim_arg = check_stlim(stlim)
+        self._grow_arg = check_grow(grow)
         self.budget = check_optional_int("budget", budget, low=1)
         self.clip = check_bool("clip", clip)
         if restart not in ("scout", "recruits"):
@@ -216,7 +237,7 @@ class BeesAlgorithm:
         self.n_init = self.n if n_init is None else self._n_init_arg
         self._rng = _make_rng(seed)
         self._setup()
-        self.shrink, self.stlim = self._resolve_schedule()
+        self.shrink, self.stlim, self.grow = self._resolve_schedule()
         # Mutable state.
         d, m = self.dim, self.m
         self._x = np.empty((m, d))
@@ -251,8 +272,8 @@ class BeesAlgorithm:
         self._ar_e = np.arange(e)
         self._ar_r = np.arange(m - e)
 
-    def _resolve_schedule(self) -> tuple[float, int | None]:
-        """The shrink factor and abandonment limit in force ("auto" resolved)."""
+    def _resolve_schedule(self) -> tuple[float, int | None, float]:
+        """The shrink factor, abandonment limit and growth factor in force ("auto" resolved)."""
         shrink = self._shrink_arg
         if shrink == "auto":
             budget = self.budget if self.budget is not None else DEFAULT_EVALS_PER_DIM * self.dim
@@ -260,7 +281,10 @@ class BeesAlgorithm:
         stlim = self._stlim_arg
         if stlim == "auto":
             stlim = auto_stlim(float(shrink))
-        return float(shrink), stlim
+        grow = self._grow_arg
+        if grow == "auto":
+            grow = auto_grow(float(shrink))
+        return float(shrink), stlim, float(grow)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -430,6 +454,9 @@ class BeesAlgorithm:
         self._x[improved] = x[rows[improved]]
         self._f[improved] = best[improved]
         self._stag[improved] = 0
+        if self.grow != 1.0:  # a scouted site gets the initial patch below instead
+            widen = improved & ~scouting if any_scouting else improved
+            self._hw[widen] = np.minimum(self._hw[widen] * self.grow, self._span)
         if any_scouting:
             self._hw[scouting & improved] = self._hw0
             scouting[:] = False
@@ -495,6 +522,7 @@ class BeesAlgorithm:
                 "ngh_mode": self.ngh_mode,
                 "shrink": self._shrink_arg,
                 "stlim": self._stlim_arg,
+                "grow": self._grow_arg,
                 "budget": self.budget,
                 "clip": self.clip,
                 "n_init": self._n_init_arg,
@@ -545,6 +573,7 @@ class BeesAlgorithm:
                 ngh_mode=p["ngh_mode"],
                 shrink=p["shrink"],
                 stlim=p["stlim"],
+                grow=p.get("grow", 1.0),  # states of version 1.x before grow: no widening
                 seed=np.random.Generator(bitgen),
                 budget=p.get("budget"),
                 clip=p.get("clip", False),

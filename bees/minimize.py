@@ -12,7 +12,7 @@ from typing import Any, Literal
 import numpy as np
 
 from bees._validation import check_bounds, check_colony, check_int, check_real, same_bounds
-from bees.algorithm import DEFAULT_SHRINK, DEFAULT_STLIM, BeesAlgorithm
+from bees.algorithm import DEFAULT_GROW, DEFAULT_SHRINK, DEFAULT_STLIM, BeesAlgorithm
 from bees.exceptions import BeesValueError
 from bees.result import BeesResult, Status
 from bees.schedule import DEFAULT_EVALS_PER_DIM
@@ -73,6 +73,7 @@ def minimize(
     ngh_mode: Literal["relative", "absolute"] = "relative",
     shrink: float | str = DEFAULT_SHRINK,
     stlim: int | str | None = DEFAULT_STLIM,
+    grow: float | str = DEFAULT_GROW,
     clip: bool = True,
     n_init: int | None = None,
     restart: Literal["scout", "recruits"] = "scout",
@@ -88,7 +89,7 @@ def minimize(
     """Minimize ``fun`` over a box with the Bees Algorithm.
 
     See :mod:`bees.algorithm` for the algorithm, the patch-size convention and the
-    evidence behind the ``shrink``/``stlim`` defaults.
+    evidence behind the ``shrink``/``stlim``/``grow`` defaults.
 
     Args:
         fun: ``fun(x, *args) -> float`` for ``x`` of shape ``(d,)``; with ``vectorized=True``
@@ -106,6 +107,8 @@ def minimize(
             ``"auto"`` (default): derived from the budget (:mod:`bees.schedule`).
         stlim: Cycles without improvement before a site is abandoned; ``None`` = never;
             ``"auto"`` (default): the failures that shrink a patch tenfold.
+        grow: Widening factor ``>= 1`` of the patch of a site that moved (1 = off), or
+            ``"auto"`` (default): ``1 / shrink``.
         clip: Clip recruits of the whole patch to the bounds instead of sampling the patch
             intersected with the box (see :class:`bees.BeesAlgorithm`).
         n_init: Size of the first random population (``>= m``; ``None``: ``n``).
@@ -165,6 +168,7 @@ def minimize(
             ngh_mode=ngh_mode,
             shrink=shrink,
             stlim=stlim,
+            grow=grow,
             seed=seed,
             budget=budget,
             clip=clip,

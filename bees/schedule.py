@@ -12,7 +12,12 @@ Table 1 colony (32 per cycle) are only 155 cycles, so small budgets never conver
   ``SHRINK_RANGE``;
 * ``stlim`` is the number of failures that shrink a patch by ``ABANDON_AT``:
   ``stlim = ceil(ln(ABANDON_AT) / ln(shrink))``, so a site is dropped once its patch has
-  shrunk tenfold without finding anything (``shrink = 1`` keeps every site: ``stlim=None``).
+  shrunk tenfold without finding anything (``shrink = 1`` keeps every site: ``stlim=None``);
+* ``grow = 1 / shrink``: a patch whose cycle improved its site widens by as much as a failed
+  cycle narrows it, so a patch keeps its size where half of its cycles succeed, narrows where
+  fewer do (near an optimum) and widens where more do (on a slope, along a valley). This is
+  the step-size control of evolution strategies (Rechenberg's success rule) applied per patch;
+  it replaces the plain Bees Algorithm's patch, which can only narrow.
 
 At 5 000 evaluations of the Table 1 colony (155 cycles) this gives ``shrink ~ 0.89,
 stlim = 20``; at 2 000 (62 cycles) ``0.74, 8``; from about 11 500 evaluations on it stops at
@@ -32,6 +37,7 @@ __all__ = [
     "REDUCTION",
     "SHRINK_CYCLES_FRACTION",
     "SHRINK_RANGE",
+    "auto_grow",
     "auto_shrink",
     "auto_stlim",
 ]
@@ -84,3 +90,11 @@ def auto_stlim(shrink: float, *, abandon_at: float = ABANDON_AT) -> int | None:
     if shrink >= 1.0:
         return None
     return max(1, math.ceil(math.log(abandon_at) / math.log(shrink) - 1e-9))
+
+
+def auto_grow(shrink: float) -> float:
+    """The widening factor of an improving patch that goes with ``shrink``: ``1 / shrink``.
+
+    Growth and shrinking then balance at a success rate of one improving cycle in two.
+    """
+    return 1.0 / float(shrink)

@@ -60,38 +60,30 @@ FUNCTIONS = tuple(range(1, 25))
 SOLVERS: tuple[str, ...] = tuple(name for name in OPTIMIZERS if name != "tpe")
 
 BEES_VARIANTS: dict[str, dict[str, Any]] = {
-    # The fixed defaults before issue 11, and bees-algorithm's shrink and stlim.
-    "bees-fixed-0.95-30": {"shrink": 0.95, "stlim": 30, "clip": False},
-    "bees-fixed-0.8-10": {"shrink": 0.8, "stlim": 10, "clip": False},
-    # bees.schedule's rule with other constants; clip/n_init/restart options.
-    "bees-frac-0.25": {"fraction": 0.25, "clip": False},
-    "bees-frac-0.5": {"fraction": 0.5, "clip": False},
-    "bees-frac-0.25-abandon-0.03": {"fraction": 0.25, "abandon_at": 0.03, "clip": False},
-    "bees-frac-0.25-clip": {"fraction": 0.25, "clip": True},
-    "bees-frac-0.25-init32": {"fraction": 0.25, "n_init": 32, "clip": False},
-    "bees-frac-0.5-clip": {"fraction": 0.5, "clip": True},  # = the shipped defaults
-    "bees-frac-0.5-clip-init32": {"fraction": 0.5, "clip": True, "n_init": 32},
-    "bees-frac-0.5-clip-ab0.2": {"fraction": 0.5, "clip": True, "abandon_at": 0.2},
-    "bees-frac-0.5-clip-ab0.3": {"fraction": 0.5, "clip": True, "abandon_at": 0.3},
-    "bees-frac-1-clip": {"fraction": 1.0, "clip": True},
-    "bees-frac-1-clip-ab0.2": {"fraction": 1.0, "clip": True, "abandon_at": 0.2},
-    "bees-frac-0.5-clip-rr": {"fraction": 0.5, "clip": True, "restart": "recruits"},
-    "bees-frac-1-clip-rr": {"fraction": 1.0, "clip": True, "restart": "recruits"},
-    "bees-frac-1-clip-rr-ab0.2": {
-        "fraction": 1.0,
-        "clip": True,
-        "restart": "recruits",
-        "abandon_at": 0.2,
-    },
+    # The defaults before the patch could widen (grow=1), and the options tried against them.
+    "bees-no-grow": {"grow": 1.0},
+    "bees-no-grow-restart-recruits": {"grow": 1.0, "restart": "recruits"},
+    "bees-no-grow-init32": {"grow": 1.0, "n_init": 32},
+    "bees-no-grow-abandon-0.3": {"grow": 1.0, "abandon_at": 0.3},
+    # Widening an improving patch by a fixed factor, or by the factor that balances the shrink
+    # at a success rate p (grow = shrink ** (-(1 - p) / p); p = 0.5 is the default 1 / shrink).
+    "bees-grow-1.2": {"grow": 1.2},
+    "bees-grow-1.5": {"grow": 1.5},
+    "bees-grow-2": {"grow": 2.0},
+    "bees-grow-p0.33": {"balance": 1 / 3},
+    "bees-grow-p0.4": {"balance": 0.4},
+    "bees-grow-p0.6": {"balance": 0.6},
+    "bees-grow-p0.75": {"balance": 0.75},
     # Not Table 1: bees-algorithm's default colony (10 scouts + 5 sites, 1 elite, 15/10
     # foragers, whole-box patches) in our implementation, to separate colony from code.
     "bees-pypi-colony": {"n": 15, "m": 5, "e": 1, "nep": 15, "nsp": 10, "ngh": 0.5},
 }
-"""Settings compared by ``--tune`` (on instances disjoint from the published ones): fixed
-shrink/stlim, or bees.schedule's rule with other constants (``fraction``, ``reduction``,
-``shrink_range``, ``abandon_at``), plus the ``clip`` and ``n_init`` options."""
+"""Settings compared by ``--tune`` (on instances disjoint from the published ones) against the
+default ``bees``: ``grow`` fixed or balancing the shrink at another success rate
+(``balance``), the defaults without widening (``grow=1``) alone and with the ``restart``,
+``n_init`` and ``abandon_at`` options; every other setting is the default's."""
 
-_SCHEDULE_KEYS = ("fraction", "reduction", "shrink_range", "abandon_at")
+_SCHEDULE_KEYS = ("fraction", "reduction", "shrink_range", "abandon_at", "balance")
 
 
 def _variant(name: str, budget: int) -> dict[str, Any]:
@@ -102,13 +94,16 @@ def _variant(name: str, budget: int) -> dict[str, Any]:
 
     spec = {**TABLE1, **BEES_VARIANTS[name]}
     rule = {k: spec.pop(k) for k in _SCHEDULE_KEYS if k in spec}
-    if "shrink" not in spec:
+    if rule:
         abandon = rule.pop("abandon_at", ABANDON_AT)
+        balance = rule.pop("balance", None)
         t = spec
         batch = t["e"] * t["nep"] + (t["m"] - t["e"]) * t["nsp"] + t["n"] - t["m"]
         first = spec.get("n_init", t["n"])
         shrink = auto_shrink((budget - first) // batch, **rule)
         spec.update(shrink=shrink, stlim=auto_stlim(shrink, abandon_at=abandon))
+        if balance is not None:
+            spec["grow"] = shrink ** (-(1 - balance) / balance)
     return spec
 
 
@@ -192,9 +187,8 @@ def run_cell(job: tuple[str, int, int, Sequence[int], Sequence[int], str]) -> di
     runs = []
     suite = cocoex.Suite(
         "bbob",
-        "",
-        f"dimensions: {dim} function_indices: {','.join(map(str, functions))} "
-        f"instance_indices: {','.join(map(str, instances))}",
+        f"instances: {','.join(map(str, instances))}",
+        f"dimensions: {dim} function_indices: {','.join(map(str, functions))}",
     )
     observer = cocoex.Observer(
         "bbob",
@@ -375,14 +369,19 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--dims", default="2,3,5,10", help="dimensions, e.g. 2,3,5")
     parser.add_argument("--factors", default="1000,10000", help="budgets as multiples of d")
     parser.add_argument("--functions", default="1-24", help="bbob function ids, e.g. 1-24")
-    parser.add_argument("--instances", default="1-5", help="instance ids, e.g. 1-5")
+    parser.add_argument(
+        "--instances",
+        default="1-5",
+        help="bbob instance ids, e.g. 1-5 or 1-5,81-90 (71-80 are the tuning instances)",
+    )
     parser.add_argument("--workers", type=int, default=2, choices=(1, 2), help="processes")
     parser.add_argument("--quick", action="store_true", help="smoke run: d=2, f1,f15, i1, 100·d")
     parser.add_argument(
         "--tune",
         action="store_true",
-        help="compare the bees schedules of BEES_VARIANTS and bees-pypi on instances 6-7 "
-        "(ids 71, 72: disjoint from the published 1-5), d=2,5,10, into OUT/tune",
+        help="compare bees, bees-pypi and the BEES_VARIANTS on the tuning instances 71-80 "
+        "(disjoint from the published 1-5 and 81-90), every variant at d=5,10 and "
+        "bees-no-grow at d=2,3, both budgets, into OUT/tune",
     )
     parser.add_argument("--report-only", action="store_true", help="no new runs: table/figures")
     parser.add_argument("--docs", type=Path, default=None, help="write figures under DOCS/bbob")
@@ -399,9 +398,13 @@ def main(argv: list[str] | None = None) -> None:
             args.out = Path("results/bbob-quick")
     only: dict[tuple[int, int], list[str]] = {}
     if args.tune:
-        solvers = [*BEES_VARIANTS, "bees-pypi"]
-        dims, instances = [2, 5, 10], [6, 7]
-        only = {(10000, 10): []}  # d=10 at 10^3 * d only (time)
+        variants = [v for v in BEES_VARIANTS if v != "bees-pypi-colony"]
+        solvers = ["bees", "bees-pypi", *variants]
+        dims = [2, 3, 5, 10]
+        if args.instances == "1-5":  # never tune on the published instances
+            instances = list(range(71, 81))
+        few = ["bees", "bees-pypi", "bees-no-grow"]  # low dimensions: a regression check
+        only = {(f, d): few for f in factors for d in (2, 3)}
         args.out = args.out / "tune"
     try:
         only.update(parse_only(args.only))

@@ -188,6 +188,7 @@ def run_job(job: Job, task: Task, node_id: str = "local") -> dict[str, Any]:
         versions["bees_defaults"] = {
             "shrink": getattr(bees, "DEFAULT_SHRINK", None),
             "stlim": getattr(bees, "DEFAULT_STLIM", None),
+            "grow": getattr(bees, "DEFAULT_GROW", 1.0),  # 1.0: before patches could widen
         }
     if node_id != "local":
         versions["ray"] = _version("ray")

@@ -11,7 +11,7 @@ Each peer runs with its own defaults or its authors' recommended settings, not o
 (``SETTINGS`` says which, per name):
 
 * ``bees``: ``bees.minimize`` with Table 1's colony (``controllers.paper.TABLE1``) and the
-  package's shrink/stlim defaults;
+  package's shrink/stlim/grow defaults;
 * ``bees-pypi``: the PyPI ``bees-algorithm`` package (GPL-3.0, imported only here) with
   ``BeesParameters()`` and ``SearchSpace``'s default neighbourhood (the whole box);
 * ``niapy-bees``: NiaPy's ``BeesAlgorithm`` with its defaults;
@@ -63,7 +63,7 @@ OPTIMIZERS: tuple[str, ...] = (
 
 SETTINGS: dict[str, str] = {
     "bees": "bees.minimize, Table 1 colony (n=10 m=7 e=4 nep=5 nsp=3 ngh=0.1), "
-    "package shrink/stlim defaults",
+    "package shrink/stlim/grow defaults",
     "bees-pypi": "bees-algorithm BeesParameters() defaults (10 scouts, 5 sites, 1 elite, "
     "15/10 foragers, stlim 10, shrink 0.2), initial_ngh = whole box (its default)",
     "niapy-bees": "niapy BeesAlgorithm defaults (population 40, m=5, e=4, nep=4, nsp=2, ngh=1)",

@@ -99,8 +99,14 @@ def test_absolute_ngh_mode() -> None:
     np.testing.assert_allclose(opt.sites[2], np.tile([0.5, 2.0], (7, 1)))
 
 
-def test_site_moves_only_on_strict_improvement_and_patch_shrinks() -> None:
-    opt = BeesAlgorithm([(-1.0, 1.0)], n=1, m=1, e=1, nep=4, nsp=1, shrink=0.5, stlim=None, seed=0)
+@pytest.mark.parametrize(("grow", "widened"), [("auto", 0.2), (1.0, 0.1), (1.5, 0.15)])
+def test_site_moves_only_on_strict_improvement_and_patch_shrinks(
+    grow: float | str, widened: float
+) -> None:
+    opt = BeesAlgorithm(
+        [(-1.0, 1.0)], n=1, m=1, e=1, nep=4, nsp=1, shrink=0.5, stlim=None, grow=grow, seed=0
+    )
+    assert opt.grow == (2.0 if grow == "auto" else grow)  # "auto" is 1 / shrink
     opt.ask()
     opt.tell(np.array([[0.3]]), np.array([1.0]))
     x = opt.ask()
@@ -109,11 +115,23 @@ def test_site_moves_only_on_strict_improvement_and_patch_shrinks() -> None:
     np.testing.assert_array_equal(sx, [[0.3]])
     np.testing.assert_allclose(hw, [[0.5 * 0.2]])
     x = opt.ask()
-    opt.tell(x, np.array([2.0, 0.5, 0.7, 3.0]))  # strictly better: move, keep patch
+    opt.tell(x, np.array([2.0, 0.5, 0.7, 3.0]))  # strictly better: move, widen by grow
     sx, sf, hw = opt.sites
     np.testing.assert_array_equal(sx, x[1:2])
     np.testing.assert_array_equal(sf, [0.5])
-    np.testing.assert_allclose(hw, [[0.1]])
+    np.testing.assert_allclose(hw, [[widened]])
+
+
+def test_an_improving_patch_widens_at_most_to_the_range() -> None:
+    opt = BeesAlgorithm([(0.0, 4.0)], n=1, m=1, e=1, nep=2, nsp=1, shrink=0.5, stlim=None, seed=0)
+    opt.ask()
+    opt.tell(np.array([[2.0]]), np.array([10.0]))
+    sizes = []
+    for value in (9.0, 8.0, 7.0, 6.0):  # every cycle improves: 0.4 -> 0.8 -> 1.6 -> 3.2 -> 4
+        x = opt.ask()
+        opt.tell(x, np.array([value, value + 1]))
+        sizes.append(float(opt.sites[2][0, 0]))
+    np.testing.assert_allclose(sizes, [0.8, 1.6, 3.2, 4.0])
 
 
 def test_non_finite_values_rank_worst_and_never_become_best() -> None:
@@ -251,6 +269,20 @@ def test_state_dict_json_round_trip_is_bit_identical(pending: bool) -> None:
     for a, b in zip(resumed.sites, ref.sites, strict=True):
         np.testing.assert_array_equal(a, b)
     assert resumed.state_dict() == ref.state_dict()
+
+
+def test_a_state_saved_before_grow_existed_resumes_without_widening() -> None:
+    kwargs = {"seed": 5, "shrink": 0.8, "stlim": 4, "grow": 1.0}
+    ref = BeesAlgorithm(BOUNDS, **kwargs)
+    _run(ref, 30)
+    opt = BeesAlgorithm(BOUNDS, **kwargs)
+    _run(opt, 10)
+    state = opt.state_dict()
+    del state["params"]["grow"]  # what a checkpoint of the earlier version holds
+    resumed = BeesAlgorithm.from_state(state)
+    assert resumed.grow == 1.0
+    _run(resumed, 20)
+    np.testing.assert_array_equal(resumed.history, ref.history)
 
 
 def test_state_dict_with_other_bit_generator_and_unstarted() -> None:

@@ -72,6 +72,9 @@ def test_bounds_object_with_lb_ub() -> None:
         ({"shrink": None}, r"shrink must be 'auto' or a number in \(0, 1\]"),
         ({"shrink": "fast"}, r"shrink must be 'auto' or a number in \(0, 1\]"),
         ({"stlim": 0}, r"stlim must be an integer >= 1"),
+        ({"grow": 0.9}, r"grow must be 'auto' or a finite number >= 1, got 0.9"),
+        ({"grow": float("inf")}, r"grow must be 'auto' or a finite number >= 1"),
+        ({"grow": "wide"}, r"grow must be 'auto' or a number >= 1, got 'wide'"),
         ({"stlim": "never"}, r"stlim must be 'auto', None or an integer >= 1"),
         ({"budget": 0}, r"budget must be an integer >= 1"),
         ({"clip": 1}, r"clip must be True or False"),
@@ -95,6 +98,6 @@ def test_minimize_validates_the_same_way() -> None:
 
 
 def test_valid_edge_cases() -> None:
-    BeesAlgorithm(GOOD, n=1, m=1, e=0, nep=1, nsp=1, shrink=1.0, stlim=None)
+    BeesAlgorithm(GOOD, n=1, m=1, e=0, nep=1, nsp=1, shrink=1.0, stlim=None, grow=1.0)
     BeesAlgorithm(GOOD, x0=[1.0, 0.0], ngh=[0.1, 2.0])
     BeesAlgorithm(GOOD, nep=1, nsp=5)  # nep < nsp is allowed (elite patches get fewer bees)
