@@ -51,7 +51,8 @@ TARGETS = 10.0 ** np.linspace(2, -8, 51)
 
 DIMS = (2, 3, 5, 10)
 FACTORS = (1000, 10000)
-INSTANCES = (1, 2, 3, 4, 5)
+PUBLISHED_INSTANCES = frozenset((*range(1, 6), *range(81, 91)))
+"""The instances of the published tables (docs/bbob.md); ``--tune`` refuses them."""
 FUNCTIONS = tuple(range(1, 25))
 
 
@@ -63,25 +64,21 @@ BEES_VARIANTS: dict[str, dict[str, Any]] = {
     # The defaults before the patch could widen (grow=1), and the options tried against them.
     "bees-no-grow": {"grow": 1.0},
     "bees-no-grow-restart-recruits": {"grow": 1.0, "restart": "recruits"},
-    "bees-no-grow-init32": {"grow": 1.0, "n_init": 32},
-    "bees-no-grow-abandon-0.3": {"grow": 1.0, "abandon_at": 0.3},
     # Widening an improving patch by a fixed factor, or by the factor that balances the shrink
     # at a success rate p (grow = shrink ** (-(1 - p) / p); p = 0.5 is the default 1 / shrink).
     "bees-grow-1.2": {"grow": 1.2},
     "bees-grow-1.5": {"grow": 1.5},
-    "bees-grow-2": {"grow": 2.0},
     "bees-grow-p0.33": {"balance": 1 / 3},
     "bees-grow-p0.4": {"balance": 0.4},
     "bees-grow-p0.6": {"balance": 0.6},
-    "bees-grow-p0.75": {"balance": 0.75},
     # Not Table 1: bees-algorithm's default colony (10 scouts + 5 sites, 1 elite, 15/10
     # foragers, whole-box patches) in our implementation, to separate colony from code.
     "bees-pypi-colony": {"n": 15, "m": 5, "e": 1, "nep": 15, "nsp": 10, "ngh": 0.5},
 }
 """Settings compared by ``--tune`` (on instances disjoint from the published ones) against the
 default ``bees``: ``grow`` fixed or balancing the shrink at another success rate
-(``balance``), the defaults without widening (``grow=1``) alone and with the ``restart``,
-``n_init`` and ``abandon_at`` options; every other setting is the default's."""
+(``balance``), and the defaults without widening (``grow=1``), alone and with bees-algorithm's
+``restart`` rule; every other setting is the default's."""
 
 _SCHEDULE_KEYS = ("fraction", "reduction", "shrink_range", "abandon_at", "balance")
 
@@ -359,7 +356,9 @@ def main(argv: list[str] | None = None) -> None:
         epilog="solvers: " + ", ".join(SOLVERS) + "; --tune variants: " + ", ".join(BEES_VARIANTS),
     )
     parser.add_argument("--out", type=Path, default=Path("results/bbob"), help="output folder")
-    parser.add_argument("--solvers", default=",".join(SOLVERS), help="comma-separated names")
+    parser.add_argument(
+        "--solvers", default=None, help="comma-separated names (default: all SOLVERS)"
+    )
     parser.add_argument(
         "--only",
         default="",
@@ -379,14 +378,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--tune",
         action="store_true",
-        help="compare bees, bees-pypi and the BEES_VARIANTS on the tuning instances 71-80 "
-        "(disjoint from the published 1-5 and 81-90), every variant at d=5,10 and "
-        "bees-no-grow at d=2,3, both budgets, into OUT/tune",
+        help="compare bees, bees-pypi and the BEES_VARIANTS (or --solvers) on tuning "
+        "instances (default 71-75; never the published 1-5, 81-90): every solver at d=5,10, "
+        "bees, bees-pypi and bees-no-grow at d=2,3, both budgets, into OUT/tune/iA-B",
     )
     parser.add_argument("--report-only", action="store_true", help="no new runs: table/figures")
     parser.add_argument("--docs", type=Path, default=None, help="write figures under DOCS/bbob")
     args = parser.parse_args(argv)
-    solvers = [s for s in args.solvers.split(",") if s]
+    solvers = [s for s in (args.solvers or ",".join(SOLVERS)).split(",") if s]
     unknown = [s for s in solvers if s not in SOLVERS and s not in BEES_VARIANTS]
     if unknown:
         parser.error(f"--solvers: unknown {unknown}; known: {', '.join(SOLVERS)}")
@@ -398,14 +397,16 @@ def main(argv: list[str] | None = None) -> None:
             args.out = Path("results/bbob-quick")
     only: dict[tuple[int, int], list[str]] = {}
     if args.tune:
-        variants = [v for v in BEES_VARIANTS if v != "bees-pypi-colony"]
-        solvers = ["bees", "bees-pypi", *variants]
-        dims = [2, 3, 5, 10]
         if args.instances == "1-5":  # never tune on the published instances
-            instances = list(range(71, 81))
-        few = ["bees", "bees-pypi", "bees-no-grow"]  # low dimensions: a regression check
-        only = {(f, d): few for f in factors for d in (2, 3)}
-        args.out = args.out / "tune"
+            instances = list(range(71, 76))
+        if set(instances) & PUBLISHED_INSTANCES:
+            parser.error(f"--tune: instances {args.instances} overlap the published ones")
+        if args.solvers is None:
+            solvers = ["bees", "bees-pypi", *(v for v in BEES_VARIANTS if v != "bees-pypi-colony")]
+        dims = [2, 3, 5, 10]
+        few = [s for s in ("bees", "bees-pypi", "bees-no-grow") if s in solvers]
+        only = {(f, d): few for f in factors for d in (2, 3)}  # low dimensions: a check
+        args.out = args.out / "tune" / f"i{instances[0]}-{instances[-1]}"
     try:
         only.update(parse_only(args.only))
     except ValueError:

@@ -3,8 +3,9 @@
 Compares, over several seeds and at the same evaluation budget per problem:
 
 * ``bees`` with the paper defaults (Pham et al. 2006, Table 1, plus the budget-adaptive
-  shrink/stlim defaults of :mod:`bees.schedule`), with the fixed shrink/stlim it had before
-  (0.95, 30) and with the best colony found by ``--colony-sweep``,
+  shrink/stlim/grow defaults of :mod:`bees.schedule`), without widening (``grow=1``, the
+  defaults before it), with the fixed shrink/stlim it had before issue 11 (0.95, 30) and
+  with the best colony found by ``--colony-sweep``,
 * ``scipy.optimize.differential_evolution`` (``polish=False``, ``tol=0``: all of the budget
   goes to DE itself),
 * CMA-ES (``cma`` package, sigma0 = 0.3 * range, started uniformly at random in the box),
@@ -59,10 +60,14 @@ from experiments.optimizers import BudgetExhausted, Counter
 TOL = 1e-3
 
 PAPER: dict[str, Any] = dict(TABLE1)
-"""Pham et al. (2006), Table 1; shrink/stlim take the bees defaults."""
+"""Pham et al. (2006), Table 1; shrink/stlim/grow take the bees defaults."""
 
-OLD_FIXED: dict[str, Any] = {**PAPER, "shrink": 0.95, "stlim": 30}
-"""Table 1 with the fixed shrink/stlim defaults bees had before issue 11."""
+NO_GROW: dict[str, Any] = {**PAPER, "grow": 1.0}
+"""Table 1 with the budget-adaptive shrink/stlim but patches that never widen (the defaults
+before ``grow``)."""
+
+OLD_FIXED: dict[str, Any] = {**PAPER, "shrink": 0.95, "stlim": 30, "grow": 1.0}
+"""Table 1 with the fixed shrink/stlim defaults bees had before issue 11 (and no widening)."""
 
 SUITES: dict[str, dict[str, Problem]] = {"classic": PROBLEMS, "standard": STANDARD}
 
@@ -187,6 +192,7 @@ def run_pypi(paper: bool) -> Callable[[Problem, int, int, Counter], None]:
 def optimizers(with_pypi: bool) -> dict[str, Callable[[Problem, int, int, Counter], None]]:
     table: dict[str, Callable[[Problem, int, int, Counter], None]] = {
         "bees (paper defaults)": run_bees(PAPER),
+        "bees (no widening)": run_bees(NO_GROW),
         "bees (old fixed 0.95/30)": run_bees(OLD_FIXED),
     }
     if TUNED != PAPER:

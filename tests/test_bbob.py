@@ -26,7 +26,7 @@ def _bbob():
 bbob = _bbob()
 
 
-@pytest.mark.parametrize("solver", ["bees", "random", "bees-fixed-0.95-30", "bees-pypi-colony"])
+@pytest.mark.parametrize("solver", ["bees", "random", "bees-grow-p0.4", "bees-pypi-colony"])
 def test_one_cell_spends_exactly_the_budget(tmp_path: Path, solver: str) -> None:
     # Rastrigin (f15) in 2-D at 25 * d evaluations: nobody hits the final target, so every
     # run must use the whole budget, no more.
@@ -63,13 +63,26 @@ def test_cli_refuses_unknown_solver(capsys) -> None:
     assert "nope" in capsys.readouterr().err
 
 
-def test_variants_spell_out_shrink_and_stlim() -> None:
+def test_variants_spell_out_their_settings() -> None:
+    import bees
     from bees.schedule import auto_shrink, auto_stlim
 
-    default = bbob._variant("bees-frac-0.5-clip", 5000)
+    balanced = bbob._variant("bees-grow-p0.4", 5000)
     shrink = auto_shrink((5000 - 10) // 32)  # the shipped rule: the same numbers
-    assert default["shrink"] == shrink and default["stlim"] == auto_stlim(shrink)
-    assert default["n"] == 10 and default["clip"] is True
+    assert balanced["shrink"] == shrink and balanced["stlim"] == auto_stlim(shrink)
+    # Success rate 0.4: grow**0.4 * shrink**0.6 == 1 (the default balances at 0.5).
+    assert balanced["grow"] ** 0.4 * shrink**0.6 == pytest.approx(1.0)
+    assert balanced["n"] == 10 and "clip" not in balanced
     colony = bbob._variant("bees-pypi-colony", 5000)
     assert (colony["n"], colony["m"], colony["nep"], colony["ngh"]) == (15, 5, 15, 0.5)
-    assert bbob._variant("bees-fixed-0.95-30", 5000)["stlim"] == 30
+    plain = bbob._variant("bees-no-grow", 5000)
+    assert plain["grow"] == 1.0 and "shrink" not in plain  # shrink/stlim stay "auto"
+    res = bees.minimize(np.sum, [(0, 1)] * 2, max_evals=200, seed=0, **plain)
+    assert res.nfev == 200
+
+
+def test_tune_refuses_the_published_instances(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        bbob.main(["--tune", "--instances", "80-82"])
+    assert exc.value.code == 2
+    assert "overlap the published" in capsys.readouterr().err
