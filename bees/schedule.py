@@ -1,4 +1,4 @@
-"""The budget-adaptive defaults of the Bees Algorithm: ``shrink="auto"`` and ``stlim="auto"``.
+"""The budget-adaptive defaults of the Bees Algorithm: ``shrink``, ``stlim`` and ``grow="auto"``.
 
 A patch that fails to improve its site shrinks by ``shrink``; after ``stlim`` failures in a row
 the site is abandoned. How fast a patch may shrink depends on how many cycles the budget
@@ -20,9 +20,10 @@ Table 1 colony (32 per cycle) are only 155 cycles, so small budgets never conver
   it replaces the plain Bees Algorithm's patch, which can only narrow.
 
 At 5 000 evaluations of the Table 1 colony (155 cycles) this gives ``shrink ~ 0.89,
-stlim = 20``; at 2 000 (62 cycles) ``0.74, 8``; from about 11 500 evaluations on it stops at
-the ``SHRINK_RANGE`` ceiling ``0.95, 45``. The constants were chosen on BBOB
-(``python benchmarks/bbob.py --tune``: instances 71-72, disjoint from the published 1-5) and
+stlim = 20, grow ~ 1.13``; at 2 000 (62 cycles) ``0.74, 8, 1.35``; from about 11 500
+evaluations on it stops at the ``SHRINK_RANGE`` ceiling ``0.95, 45, 1.053``. The shrink
+constants were chosen on BBOB instances 71-72 and ``grow`` on instances 71-80
+(``python benchmarks/bbob.py --tune``; the published tables use instances 1-5 and 81-90) and
 checked on ``bees.problems.STANDARD`` at 5 000 evaluations; the evidence is in
 ``docs/bbob.md`` and ``benchmarks/README.md``.
 """

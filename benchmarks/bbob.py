@@ -305,8 +305,11 @@ def table(records: Sequence[dict[str, Any]], solvers: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
-def figures(out: Path, docs: Path, solvers: Sequence[str], factors: Sequence[int]) -> list[Path]:
-    """Run cocopp per budget on the finished cells; copy the all-function ECDFs to ``docs``."""
+def figures(
+    out: Path, docs: Path, solvers: Sequence[str], factors: Sequence[int], prefix: str = "ecdf"
+) -> list[Path]:
+    """Run cocopp per budget on the finished cells; copy the all-function ECDFs to
+    ``docs/bbob/<prefix>_b<factor>_<d>D.png``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -332,7 +335,7 @@ def figures(out: Path, docs: Path, solvers: Sequence[str], factors: Sequence[int
         shutil.rmtree(pp, ignore_errors=True)
         cocopp.main(["-o", str(pp), "--no-svg", *folders])
         for png in sorted(pp.rglob("pprldmany_*D_noiselessall.png")):
-            dest = target / f"ecdf_b{factor}_{png.name.split('_')[1]}.png"
+            dest = target / f"{prefix}_b{factor}_{png.name.split('_')[1]}.png"
             shutil.copyfile(png, dest)
             made.append(dest)
     return made
@@ -384,6 +387,9 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--report-only", action="store_true", help="no new runs: table/figures")
     parser.add_argument("--docs", type=Path, default=None, help="write figures under DOCS/bbob")
+    parser.add_argument(
+        "--figure-prefix", default="ecdf", help="figure names PREFIX_b<factor>_<d>D.png"
+    )
     args = parser.parse_args(argv)
     solvers = [s for s in (args.solvers or ",".join(SOLVERS)).split(",") if s]
     unknown = [s for s in solvers if s not in SOLVERS and s not in BEES_VARIANTS]
@@ -432,7 +438,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     print(table(records, solvers))
     if args.docs is not None:
-        for path in figures(args.out, args.docs, solvers, factors):
+        for path in figures(args.out, args.docs, solvers, factors, args.figure_prefix):
             print(f"figure: {path} ({path.stat().st_size // 1024} kB)")
     print(f"\nwall time: {time.perf_counter() - t:.0f} s")
 

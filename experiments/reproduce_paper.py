@@ -459,7 +459,12 @@ def main(argv: list[str] | None = None) -> int:
             "threads": settings.threads,
             "quick": settings.quick,
             "bees": TABLE1
-            | {"shrink": bees.DEFAULT_SHRINK, "stlim": bees.DEFAULT_STLIM, "ngh_mode": "relative"},
+            | {
+                "shrink": bees.DEFAULT_SHRINK,
+                "stlim": bees.DEFAULT_STLIM,
+                "grow": bees.DEFAULT_GROW,
+                "ngh_mode": "relative",
+            },
             "bounds": [list(b) for b in task.bounds],
             "wide_evals": settings.wide_evals,
         },
