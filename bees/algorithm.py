@@ -52,10 +52,11 @@ evidence for the rule (BBOB, ``benchmarks/bbob.py``, and the standard functions 
 :func:`bees.schedule.auto_grow`): without it a patch can only narrow, so a site on a slope or
 in a valley crawls at the size its patch had when it got there, and a site whose patch has
 narrowed cannot leave a local basin. With it the patch size follows the success rate (the
-step-size rule of evolution strategies): on BBOB at d = 5 and 10 it was the change that
-brought the Table 1 colony level with, or ahead of, the bees-algorithm package (tuning
-instances disjoint from the published ones; ``docs/bbob.md``). ``grow=1`` restores the
-earlier behaviour.
+step-size rule of evolution strategies). Chosen on BBOB tuning instances, it took the Table 1
+colony from below the bees-algorithm package at d = 5 and 10 to above it in 3 of those 4
+(dimension, budget) cells of the published instances (``docs/bbob.md``), at 12-45 % more
+evaluations to 1e-3 on smooth 2-6-D problems (``benchmarks/README.md``). ``grow=1`` restores
+the earlier behaviour.
 
 **Non-finite values.** NaN, +inf and -inf returned by the objective are all treated as +inf:
 they rank worst and never become the best-so-far.

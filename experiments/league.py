@@ -13,7 +13,9 @@ function in this process, one run after another: a run depends only on (task, op
 budget), so both give the same numbers (tests/test_league.py checks it).
 
 Results: ``OUT/results.jsonl``, one line per finished run (``experiments.league_results``:
-one atomic write per line). A rerun with the same OUT skips the runs already there, so a
+one atomic write per line). A rerun with the same OUT skips the runs already there (after
+checking that each one's best point still scores its best f_obj on this code: a run whose task
+changed since is repeated, and its new line supersedes the old), so a
 killed driver loses only the runs in flight. At the end the report (``OUT/report.md``: median
 [IQR] best f_obj, evaluations to within 1 % of the best known f_obj, success rate) and one
 convergence figure per task (``OUT/convergence_<task>.png``) are written from the file.
@@ -260,8 +262,17 @@ def run_league(
     lookup = dict(tasks) if tasks is not None else {j.task: get_task(j.task) for j in jobs}
     results = ResultsFile(Path(out) / RESULTS_NAME)
     results.repair()
-    done = {_key(r): r for r in results.records()}
-    pending = [j for j in jobs if j.key not in done]
+    done = {_key(r): r for r in results.records()}  # a later line of a key replaces an earlier
+    wanted = {j.key for j in jobs}
+    stale = stale_keys([r for k, r in done.items() if k in wanted], lookup, threads=workers)
+    if stale:
+        tasks_hit = ", ".join(sorted({k[0] for k in stale}))
+        print(
+            f"league: {len(stale)} finished run(s) of {tasks_hit} no longer reproduce their "
+            "best_f on this code (the task changed since); rerunning them",
+            file=sys.stderr,
+        )
+    pending = [j for j in jobs if j.key not in done or j.key in stale]
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), disable=not progress)
     try:
         if not use_ray:
@@ -289,6 +300,29 @@ def run_league(
     finally:
         bar.close()
     return [done[j.key] for j in jobs]
+
+
+def stale_keys(
+    records: Sequence[Mapping[str, Any]], tasks: Mapping[str, Task], threads: int | None = None
+) -> set[tuple[str, str, int, int]]:
+    """Keys of finished runs whose ``best_x`` no longer scores their ``best_f`` (rel. 1e-9).
+
+    A record is a claim about the code it ran at: once the physics or the objective of its task
+    changed, its numbers belong to another task and the run must be repeated. Every record's
+    best point is rolled out again, one batch per task, so a resume costs one rollout per
+    finished run.
+    """
+    stale: set[tuple[str, str, int, int]] = set()
+    for name in sorted({r["task"] for r in records}):
+        rows = [r for r in records if r["task"] == name and np.isfinite(r["best_f"])]
+        if not rows or name not in tasks:
+            continue
+        x = np.array([r["best_x"] for r in rows], dtype=float)
+        now = task_objective(tasks[name], threads=threads or os.cpu_count() or 1)(x)
+        then = np.array([r["best_f"] for r in rows])
+        for r in np.asarray(rows, dtype=object)[~np.isclose(now, then, rtol=1e-9, atol=0.0)]:
+            stale.add(_key(r))
+    return stale
 
 
 def _key(record: Mapping[str, Any]) -> tuple[str, str, int, int]:

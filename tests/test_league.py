@@ -124,6 +124,24 @@ def test_rerun_skips_finished_runs_and_a_killed_driver_loses_only_unfinished(tmp
     assert len((tmp_path / RESULTS_NAME).read_text().splitlines()) == 4
 
 
+def test_a_run_whose_task_changed_is_rerun_not_skipped(tmp_path, monkeypatch, capsys):
+    first = run_league(jobs(), tmp_path, tasks=TASKS, use_ray=False, progress=False)
+    # The same names, another task: the wall moved, so the recorded best_f are another task's.
+    moved = {"short": Task("short", SHORT.scenario.replace(wall_distance=1.05), GAIN_BOUNDS, "")}
+    assert league.stale_keys(first, TASKS) == set()
+    assert league.stale_keys(first, moved) == {j.key for j in jobs()}
+    real, calls = league.run_job, []
+    monkeypatch.setattr(league, "run_job", lambda *a, **k: (calls.append(a[0].key), real(*a))[1])
+    again = run_league(jobs(), tmp_path, tasks=moved, use_ray=False, progress=False)
+    assert calls == [j.key for j in jobs()]
+    assert "no longer reproduce" in capsys.readouterr().err
+    assert all(a["best_f"] != b["best_f"] for a, b in zip(first, again, strict=True))
+    # The new lines supersede the old ones: a third call finds everything done.
+    calls.clear()
+    assert run_league(jobs(), tmp_path, tasks=moved, use_ray=False, progress=False) == again
+    assert calls == []
+
+
 def test_record_fields_and_budget(tmp_path):
     (record,) = run_league(jobs(("de",), 1, 30), tmp_path, tasks=TASKS, use_ray=False)
     for field in ("task", "optimizer", "seed", "best_f", "best_x", "evaluations", "history"):
