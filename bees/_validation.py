@@ -7,7 +7,7 @@ message names the parameter, the allowed range and the value received.
 from __future__ import annotations
 
 import operator
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -136,32 +136,29 @@ def check_colony(n: Any, m: Any, e: Any, nep: Any, nsp: Any) -> tuple[int, int, 
     return n, m, e, nep, nsp
 
 
-def check_shrink(shrink: Any) -> float | str:
-    """Check ``0 < shrink <= 1`` (1 disables neighbourhood shrinking) or ``"auto"``."""
-    if isinstance(shrink, str) and shrink == "auto":
+def _auto_or_number(
+    name: str, value: Any, ok: Callable[[float], bool], allowed: str
+) -> float | str:
+    """``"auto"``, or ``value`` as a float if ``ok`` accepts it; else a BeesValueError."""
+    if isinstance(value, str) and value == "auto":
         return "auto"
     try:
-        value = float(shrink)
+        number = float(value)
     except (TypeError, ValueError):
-        raise BeesValueError(
-            f"shrink must be 'auto' or a number in (0, 1], got {shrink!r}"
-        ) from None
-    if not 0.0 < value <= 1.0:
-        raise BeesValueError(f"shrink must be 'auto' or a number in (0, 1], got {shrink!r}")
-    return value
+        number = np.nan
+    if not ok(number):
+        raise BeesValueError(f"{name} must be 'auto' or {allowed}, got {value!r}")
+    return number
+
+
+def check_shrink(shrink: Any) -> float | str:
+    """Check ``0 < shrink <= 1`` (1 disables neighbourhood shrinking) or ``"auto"``."""
+    return _auto_or_number("shrink", shrink, lambda v: 0.0 < v <= 1.0, "a number in (0, 1]")
 
 
 def check_grow(grow: Any) -> float | str:
     """Check ``grow >= 1`` (1 disables widening an improving patch) or ``"auto"``."""
-    if isinstance(grow, str) and grow == "auto":
-        return "auto"
-    try:
-        value = float(grow)
-    except (TypeError, ValueError):
-        raise BeesValueError(f"grow must be 'auto' or a number >= 1, got {grow!r}") from None
-    if not 1.0 <= value < np.inf:
-        raise BeesValueError(f"grow must be 'auto' or a finite number >= 1, got {grow!r}")
-    return value
+    return _auto_or_number("grow", grow, lambda v: 1.0 <= v < np.inf, "a finite number >= 1")
 
 
 def check_stlim(stlim: Any) -> int | str | None:

@@ -74,7 +74,7 @@ def test_bounds_object_with_lb_ub() -> None:
         ({"stlim": 0}, r"stlim must be an integer >= 1"),
         ({"grow": 0.9}, r"grow must be 'auto' or a finite number >= 1, got 0.9"),
         ({"grow": float("inf")}, r"grow must be 'auto' or a finite number >= 1"),
-        ({"grow": "wide"}, r"grow must be 'auto' or a number >= 1, got 'wide'"),
+        ({"grow": "wide"}, r"grow must be 'auto' or a finite number >= 1, got 'wide'"),
         ({"stlim": "never"}, r"stlim must be 'auto', None or an integer >= 1"),
         ({"budget": 0}, r"budget must be an integer >= 1"),
         ({"clip": 1}, r"clip must be True or False"),
