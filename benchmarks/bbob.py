@@ -20,7 +20,7 @@ budget (checked per run).
 Usage::
 
     python benchmarks/bbob.py --quick                 # smoke run, about a minute
-    python benchmarks/bbob.py --out results/bbob         # the published run (see docs/bbob.md)
+    benchmarks/bbob_published.sh                      # the published runs (docs/bbob.md)
     python benchmarks/bbob.py --out results/bbob --report-only --docs docs   # table + figures
 
 Requirements: ``pip install -r benchmarks/requirements-bbob.txt``.
