@@ -32,13 +32,19 @@ def best_of(fn, repeat: int) -> float:
     return min(times)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--batch", type=int, default=32, help="candidates per evaluate call")
-    parser.add_argument("--repeat", type=int, default=3, help="best of this many runs")
+def batch_repeat_args(description: str, batch: int, repeat: int) -> argparse.Namespace:
+    """``--batch`` (candidates per evaluate call) and ``--repeat`` (best of), both >= 1."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--batch", type=int, default=batch, help="candidates per evaluate call")
+    parser.add_argument("--repeat", type=int, default=repeat, help="best of this many runs")
     args = parser.parse_args()
     if args.batch < 1 or args.repeat < 1:
         parser.error("--batch and --repeat must be >= 1")
+    return args
+
+
+def main() -> None:
+    args = batch_repeat_args(__doc__.splitlines()[0], batch=32, repeat=3)
 
     scenario = Scenario()
     n = scenario.n_steps

@@ -12,12 +12,11 @@ encoder-reading law cannot be an actuator: it runs in numpy, in lockstep over th
 
 from __future__ import annotations
 
-import argparse
 import platform
 
 import mujoco
 import numpy as np
-from rollout import best_of  # benchmarks/rollout.py (this folder is sys.path[0])
+from rollout import batch_repeat_args, best_of  # benchmarks/rollout.py (sys.path[0])
 
 from envs import TASKS, evaluate, get_task, make_model
 from envs.batch import _twin
@@ -25,12 +24,7 @@ from envs.model import initial_state
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--batch", type=int, default=16, help="candidates per evaluate call")
-    parser.add_argument("--repeat", type=int, default=2, help="best of this many runs")
-    args = parser.parse_args()
-    if args.batch < 1 or args.repeat < 1:
-        parser.error("--batch and --repeat must be >= 1")
+    args = batch_repeat_args(__doc__.splitlines()[0], batch=16, repeat=2)
     print(
         f"mujoco {mujoco.__version__}, numpy {np.__version__}, python {platform.python_version()}"
         f", 1 thread, batch {args.batch}"
