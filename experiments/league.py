@@ -319,9 +319,8 @@ def stale_keys(
             continue
         x = np.array([r["best_x"] for r in rows], dtype=float)
         now = task_objective(tasks[name], threads=threads or os.cpu_count() or 1)(x)
-        then = np.array([r["best_f"] for r in rows])
-        for r in np.asarray(rows, dtype=object)[~np.isclose(now, then, rtol=1e-9, atol=0.0)]:
-            stale.add(_key(r))
+        same = np.isclose(now, [r["best_f"] for r in rows], rtol=1e-9, atol=0.0)
+        stale.update(_key(r) for r, ok in zip(rows, same, strict=True) if not ok)
     return stale
 
 
