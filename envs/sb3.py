@@ -19,6 +19,7 @@ each from its own generator, as its autoreset would) and hands SB3 ``DummyVecEnv
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from typing import Any
 
@@ -115,6 +116,25 @@ class SB3VecEnv(VecEnv):
         for i, info in enumerate(out):
             info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         return obs, np.asarray(rewards, dtype=np.float32), dones, out
+
+    def get_state(self) -> dict[str, Any]:
+        """The adapter's and its vector env's state (the vector env's ``get_state``), for a
+        checkpoint between two steps; ``set_state`` continues from it exactly."""
+        if not hasattr(self.venv, "get_state"):
+            raise TypeError(f"{type(self.venv).__name__} has no get_state() to checkpoint")
+        return {
+            "venv": self.venv.get_state(),
+            "seeds": list(self._seeds),
+            "options": copy.deepcopy(self._options),
+            "reset_infos": copy.deepcopy(self.reset_infos),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Continues from ``get_state()`` of an adapter over an equal vector env."""
+        self.venv.set_state(state["venv"])
+        self._seeds = list(state["seeds"])
+        self._options = copy.deepcopy(state["options"])
+        self.reset_infos = copy.deepcopy(state["reset_infos"])
 
     def close(self) -> None:
         self.venv.close()

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import copy
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -74,6 +74,18 @@ _WARNINGS = [
         mujoco.mjtWarning.mjWARN_BADCTRL,
     )
 ]
+
+#: MjData's part of mjSTATE_INTEGRATION (the state mj_step advances from; the rest is derived).
+_STATE_FIELDS = (
+    "time", "qpos", "qvel", "act", "history", "qacc_warmstart", "ctrl", "qfrc_applied",
+    "xfrc_applied", "eq_active", "mocap_pos", "mocap_quat", "userdata",
+)  # fmt: skip
+#: The per-env episode arrays of the Python side (the single env's attributes, as arrays).
+_EPISODE_ARRAYS = (
+    "_step", "_contact", "_fs_value", "_fn_last", "_found_last", "_fn_sensor_last",
+    "_elapsed", "_autoreset", "_episode_seed", "_tip", "_jac", "_rec_fn", "_rec_contact",
+    "_rec_x",
+)  # fmt: skip
 
 
 def default_threads() -> int:
@@ -407,6 +419,59 @@ class Impedance2RVectorEnv(VectorEnv):
             return per_env[name]()
         value = getattr(self._template, name)
         return tuple(value for _ in range(self.num_envs))
+
+    # -- checkpoints -----------------------------------------------------------------------------
+    def get_state(self) -> dict[str, Any]:
+        """Everything the envs' next steps depend on, as plain arrays (picklable).
+
+        ``set_state`` on an env built with the same arguments continues every episode exactly
+        where this one stands (tests/test_vector_env.py): MuJoCo's integration state of each
+        simulation (``mjSTATE_INTEGRATION``: time, qpos, qvel, act, ctrl, warm start, the law's
+        userdata row, ...), each env's wall, generator and episode record. Not kept: MuJoCo's
+        warning counters (an env with a warning is ended at its next health check) and the
+        render trails.
+        """
+        return {
+            "num_envs": self.num_envs,
+            "layout": self._layout,
+            "physics": {f: self._batch.bind(f).copy() for f in _STATE_FIELDS},
+            "episode": {a: getattr(self, a).copy() for a in _EPISODE_ARRAYS},
+            "scenarios": None if self._fixed_scenario else list(self._scenarios),
+            "rngs": [None if g is None else g.bit_generator.state for g in self._rngs],
+            "rng_seeds": list(self._rng_seeds),
+            "started": self._started,
+        }
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Continues from ``get_state()`` of a vector env built with the same arguments.
+
+        Raises:
+            InvalidParameterError: for a state of another number of envs or model layout.
+        """
+        if state.get("num_envs") != self.num_envs or state.get("layout") != self._layout:
+            raise InvalidParameterError(
+                "state",
+                f"num_envs {state.get('num_envs')}",
+                f"the state of a vector env of {self.num_envs} envs on this env's model",
+            )
+        if state["scenarios"] is not None:
+            for i, scenario in enumerate(state["scenarios"]):
+                self._set_scenario(i, scenario, self._compile(scenario))
+            self._batch.set_models(self._models)
+            self._caller_models = True
+        for f, value in state["physics"].items():
+            self._batch.bind(f)[:] = value
+        for a, value in state["episode"].items():
+            getattr(self, a)[:] = value
+        for i, saved in enumerate(state["rngs"]):
+            if saved is None:
+                self._rngs[i] = None
+            else:
+                g = np.random.Generator(np.random.PCG64())
+                g.bit_generator.state = saved
+                self._rngs[i] = g
+        self._rng_seeds = list(state["rng_seeds"])
+        self._started = bool(state["started"])
 
     # -- internals -------------------------------------------------------------------------------
     def _rng(self, i: int) -> np.random.Generator:

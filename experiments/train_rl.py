@@ -430,8 +430,8 @@ class Run:
                     with open(path, "r+b") as fh:
                         fh.truncate(size)
         if getattr(self.args, "num_envs", None) is not None:
-            # The native vector env: one mujoco.batch for all envs (envs.vector_env). A resume
-            # restarts its episodes from the checkpoint's seeds (no action replay yet).
+            # The native vector env: one mujoco.batch for all envs (envs.vector_env); a resume
+            # sets its saved state (Run._vector_state).
             from envs.sb3 import SB3VecEnv
 
             vec = gym.make_vec(
@@ -441,7 +441,15 @@ class Run:
                 **self.train_kwargs,
             )
             monitor.mkdir(parents=True, exist_ok=True)
-            venv = VecMonitor(SB3VecEnv(vec), str(monitor / "vector"))
+            if state is None:
+                venv = VecMonitor(SB3VecEnv(vec), str(monitor / "vector"))
+            else:  # append to the file cut back above (VecMonitor would start it afresh)
+                from stable_baselines3.common.monitor import ResultsWriter
+
+                venv = VecMonitor(SB3VecEnv(vec))
+                venv.results_writer = ResultsWriter(
+                    str(monitor / "vector"), header={}, override_existing=False
+                )
             venv.seed(self.args.seed)  # env i: seed + i, as make_vec_env
         else:
             venv = make_vec_env(
@@ -494,10 +502,24 @@ class Run:
     # checkpoints
     def _monitors(self) -> list:
         """The per-env Monitors whose episodes a checkpoint replays (none for the native vector
-        env, whose VecMonitor file is only cut back on resume: its episodes restart)."""
+        env, whose state is saved whole: ``_vector_state``)."""
         if getattr(self.args, "num_envs", None) is not None:
             return []
         return list(self._vec().envs)
+
+    def _vector_state(self) -> dict[str, Any] | None:
+        """The native vector env's state with its VecMonitor's (None for single envs)."""
+        if getattr(self.args, "num_envs", None) is None:
+            return None
+        monitor = self._vec()
+        return {
+            "adapter": monitor.venv.get_state(),
+            "monitor": {
+                k: copy.deepcopy(getattr(monitor, k))
+                for k in ("episode_returns", "episode_lengths", "episode_count")
+            },
+            "elapsed": time.time() - monitor.t_start,
+        }
 
     def _vec(self):
         from stable_baselines3.common.vec_env import VecNormalize
@@ -542,6 +564,7 @@ class Run:
         space = self.model.action_space
         state = {
             "num_timesteps": t,
+            "vector_env": self._vector_state(),
             "history": self.history,
             "counters": self.counters,
             "episodes": [mon.env.snapshot() for mon in self._monitors()],
@@ -595,12 +618,14 @@ class Run:
             for k, v in saved.items():
                 setattr(mon, k, v)
             mon.t_start = time.time() - elapsed
-        if getattr(self.args, "num_envs", None) is not None:
-            # The native vector env's episodes are not replayed: they restart from the seeds
-            # of the checkpoint's RNG (so a resumed run is close to, not equal to, the
-            # uninterrupted one).
-            self.model._last_obs = self.venv.reset()
-            self.model._last_episode_starts = np.ones(self.venv.num_envs, dtype=bool)
+        if state.get("vector_env") is not None:
+            # The native vector env continues its episodes from their saved state (the model
+            # brought its last observations): no replay needed.
+            monitor, adapter = self._vec(), self._vec().venv
+            adapter.set_state(state["vector_env"]["adapter"])
+            for k, v in state["vector_env"]["monitor"].items():
+                setattr(monitor, k, copy.deepcopy(v))
+            monitor.t_start = time.time() - state["vector_env"]["elapsed"]
         if any(e is not None for e in state["episodes"]):
             self._vec()._reset_seeds()  # the first reset's seeds were used before the checkpoint
             self._vec()._reset_options()

@@ -276,13 +276,19 @@ KILL_STEPS = {"ppo": 640, "sac": 320}
 KILL_WITHIN = {"ppo": 0.8, "sac": 1.5}
 
 
-def _kill_argv(tmp, algo, out):
+#: The runs killed: single envs in a DummyVecEnv, and the native vector env (--num-envs 3).
+KILL_KINDS = [("ppo", None), ("sac", None), ("ppo", 3), ("sac", 3)]
+
+
+def _kill_argv(tmp, algo, out, num_envs=None):
     hp = tmp / f"{algo}.yml"
     hp.write_text(KILL_HP[algo])
+    vec = [] if num_envs is None else ["--num-envs", str(num_envs)]
     return [
         "--task", "paper", "--action-mode", "gains", "--algo", algo,
         "--timesteps", str(KILL_STEPS[algo]), "--seed", "0", "--out", str(out),
         "--eval-freq", "128", "--eval-episodes", "1", "--hyperparams", str(hp), "--no-progress",
+        *vec,
     ]  # fmt: skip
 
 
@@ -290,23 +296,24 @@ def _kill_argv(tmp, algo, out):
 def uninterrupted(tmp_path_factory):
     """The reference runs, uninterrupted, in this process."""
     runs = {}
-    for algo in ("ppo", "sac"):
-        tmp = tmp_path_factory.mktemp(f"full-{algo}")
-        assert train_rl.main(_kill_argv(tmp, algo, tmp / "run")) == 0
-        runs[algo] = tmp / "run"
+    for algo, num_envs in KILL_KINDS:
+        tmp = tmp_path_factory.mktemp(f"full-{algo}-{num_envs}")
+        assert train_rl.main(_kill_argv(tmp, algo, tmp / "run", num_envs)) == 0
+        runs[algo, num_envs] = tmp / "run"
     return runs
 
 
 def _monitor_rows(run):
-    lines = (run / "monitor" / "0.monitor.csv").read_text().splitlines()
+    name = "vector" if json.loads((run / "config.json").read_text())["num_envs"] else "0"
+    lines = (run / "monitor" / f"{name}.monitor.csv").read_text().splitlines()
     assert lines[1] == "r,l,t"
     return [line.split(",")[:2] for line in lines[2:]]  # return and length (t is wall time)
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGKILL"])
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize(("algo", "num_envs"), KILL_KINDS)
 def test_a_kill_at_a_random_point_then_resume_equals_the_uninterrupted_run(
-    algo, sig, uninterrupted, tmp_path
+    algo, num_envs, sig, uninterrupted, tmp_path
 ):
     import random
     import signal
@@ -315,7 +322,7 @@ def test_a_kill_at_a_random_point_then_resume_equals_the_uninterrupted_run(
     import time
 
     out = tmp_path / "run"
-    argv = _kill_argv(tmp_path, algo, out)
+    argv = _kill_argv(tmp_path, algo, out, num_envs)
     cmd = [sys.executable, "-m", "experiments.train_rl", *argv]
     delay = random.Random().uniform(0.0, KILL_WITHIN[algo])
     for _ in range(4):  # a kill that came after the run ended proves nothing: kill sooner
@@ -341,11 +348,12 @@ def test_a_kill_at_a_random_point_then_resume_equals_the_uninterrupted_run(
     assert stopped_at < KILL_STEPS[algo], f"killed at {delay:.2f} s"
     assert train_rl.main([*argv, "--resume"]) == 0  # in this process: no second start-up
 
-    full = uninterrupted[algo]
+    full = uninterrupted[algo, num_envs]
     why = f"{sig} {delay:.2f} s after the first checkpoint, resumed from step {stopped_at}"
     a, b = (json.loads((r / "final.json").read_text()) for r in (full, out))
     assert b["returns"] == a["returns"], why  # the same final evaluation, bit for bit
-    assert b["timesteps"] == b["trained_steps"] == KILL_STEPS[algo]
+    # PPO trains whole rollouts: 3 envs x 64 steps end past 640
+    assert b["timesteps"] == b["trained_steps"] == a["timesteps"] >= KILL_STEPS[algo]
     assert (out / "evaluations.csv").read_text() == (full / "evaluations.csv").read_text(), why
     np.testing.assert_array_equal(
         np.load(out / "evaluations.npz")["results"], np.load(full / "evaluations.npz")["results"]
@@ -393,12 +401,12 @@ def test_missing_hyperparams_file_and_resume_without_a_checkpoint_leave_nothing(
 
 
 def test_resume_with_another_seed_is_refused_naming_it(uninterrupted, tmp_path, capsys):
-    argv = _kill_argv(tmp_path, "ppo", uninterrupted["ppo"])
+    argv = _kill_argv(tmp_path, "ppo", uninterrupted["ppo", None])
     argv[argv.index("--seed") + 1] = "1"
-    before = sorted(p.name for p in uninterrupted["ppo"].rglob("*"))
+    before = sorted(p.name for p in uninterrupted["ppo", None].rglob("*"))
     err = _usage_error(capsys, [*argv, "--resume"])
     assert "--seed 1 differs from the checkpoint's 0" in err
-    assert sorted(p.name for p in uninterrupted["ppo"].rglob("*")) == before
+    assert sorted(p.name for p in uninterrupted["ppo", None].rglob("*")) == before
     argv[argv.index("--seed") + 1] = "0"  # a new run over an old one: refused too
     assert "--resume" in _usage_error(capsys, argv)
 

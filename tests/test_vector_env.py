@@ -264,6 +264,27 @@ def test_threads_do_not_change_the_numbers():
         assert not differences(one.step(action), two.step(action))
 
 
+@pytest.mark.parametrize("task", ["realistic", "randomized"])
+def test_a_saved_state_continues_exactly_in_a_new_vector_env(task):
+    import pickle
+
+    # 40-step episodes: the envs reset (new walls, generators) after the state is set
+    kwargs = dict(task=task, max_episode_steps=40, action_mode="offset")
+    a = np.random.default_rng(1).uniform(-1, 1, (130, 4, 2)).astype(np.float32)
+    first = Impedance2RVectorEnv(4, **kwargs)
+    first.reset(seed=[5, None, 7, None])
+    for action in a[:55]:  # mid-episode, after an autoreset
+        first.step(action)
+    state = pickle.loads(pickle.dumps(first.get_state()))
+    second = Impedance2RVectorEnv(4, **kwargs)
+    second.set_state(state)
+    for action in a[55:]:
+        assert not differences(first.step(action), second.step(action))
+    assert second.get_attr("scenario") == first.get_attr("scenario")
+    with pytest.raises(InvalidParameterError, match="state"):
+        Impedance2RVectorEnv(3, **kwargs).set_state(state)
+
+
 def test_float32_actions_give_float64_gains_exactly():
     vec = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", scenario=SHORT)
     vec.reset(seed=0)
