@@ -1,32 +1,42 @@
-"""The published learning baselines: trains every run, scores fixed gains, writes docs/rl.
+"""The published learning baselines: trains every run, tunes and scores fixed gains, writes docs/rl.
 
-    python -m experiments.rl_baselines          # the published set (defaults below)
+    python -m experiments.rl_baselines --jobs 2     # the published set (defaults below)
 
-Defaults (sized to ~45 min on a shared 2-core machine): tasks paper, realistic and randomized;
-PPO for 9600 env steps (8 episodes) in the gains and offset modes of every task and the torque
-mode of ``paper``; SAC in the gains mode of ``paper`` for 3600 steps (3 episodes); seeds 0, 1,
-2; an evaluation of 10 held-out episodes every 4800 steps; Bees over 400 evaluations.
+Defaults: tasks paper, realistic and randomized; PPO (491 520 env steps = 409.6 episodes per
+seed, 16 envs of the native vector env) and SAC (120 000 env steps = 100 episodes, 8 envs) in
+the ``gains`` and ``offset`` modes of every task and the ``torque`` mode of ``paper``; seeds 0,
+1, 2; 20 evaluations of 10 held-out episodes per run (the test split, and for a randomized task
+the ood split at the end).
 
-Each run is ``python -m experiments.train_rl`` with the same flags (called in this process); a
-run whose ``final.json`` already has its budget is read, not retrained, and a run with a
-checkpoint resumes, so the command can be stopped and started again. Fixed gains are scored on
-the same evaluation episodes as the agents (an ``"offset"`` env with those gains and a zero
-offset is exactly the fixed-gains controller): the paper's initial gains, its optimum and a
-Bees optimum of the task, found by ``bees.minimize`` over the task's f_obj
-(``envs.tasks.task_objective``: the nominal wall of a randomized task) within ``--bees-evals``
-evaluations (Table 1's colony, from the task's ``x0``).
+Fixed gains beside them, scored on the same evaluation episodes: the paper's initial gains, its
+optimum, and Bees (Table 1's colony, ``bees.minimize`` from the task's ``x0``) tuned with each
+agent's budget in episodes and with the paper's 18 243. A randomized task's Bees runs minimise
+the mean f_obj over ``--bees-walls`` walls of the train split (the agents' distribution; one
+episode per wall and evaluation). The ``offset`` agents are residual policies on the task's own
+Bees gains (the ``--bees-paper-episodes`` row): ``OUT/hyperparams/ALGO-TASK.yml`` is the
+algorithm's YAML with ``TASK-offset: env_kwargs: fixed_gains`` set to them.
 
-Writes ``docs/rl/results.json``, ``docs/rl/curves_<task>.png`` and the table between the markers
-of ``docs/rl.md``, after each task.
+A learning curve has flattened when its last 20 % of the budget improves the mean return (over
+seeds) by less than the seed-to-seed spread (std over seeds of each seed's final mean return);
+the table says, per row.
+
+Each job (a Bees run, a ``train_rl`` run) runs as its own process, ``--jobs`` at a time, and is
+printed as a command before it starts. A finished job is read, not redone; a run with a
+checkpoint resumes; so the command can be stopped and started again. Writes
+``docs/rl/results.json``, ``docs/rl/curves_<task>.png`` and the tables between the markers of
+``docs/rl.md``.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
+import subprocess
 import sys
 import time
-from dataclasses import fields
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +52,13 @@ from experiments.io import write_atomic, write_json
 from experiments.rl_eval import EpisodeScores, constant_policy, run_episodes, summary
 from experiments.tuning import tune_gains
 
+EPISODE_STEPS = 1200
+"""Env steps of one episode (12 s at 10 ms per env step): one full rollout of the scenario."""
+PAPER_EPISODES = 18_243
+"""The paper's tuning budget (Table 1's colony to convergence): 18 243 rollouts."""
+FLAT_TAIL = 0.2
+"""The share of the budget at the end of a run whose improvement the flatness test measures."""
+
 
 def _markers(section: str) -> tuple[str, str]:
     tag = "rl-table" if section == "main" else f"rl-table:{section}"
@@ -52,51 +69,66 @@ def _prefix(section: str) -> str:
     return "" if section == "main" else f"{section}_"
 
 
-def bees_optimum(
-    task: str, max_evals: int, out: Path, seed: int = 0, train_walls: int = 0
-) -> dict[str, Any]:
-    """A short Bees run (Table 1's colony) over the task's f_obj (``task_objective``).
+# -- fixed gains ---------------------------------------------------------------------------------
+def bees_walls(task: str, walls: int) -> int:
+    """Train walls a Bees run of ``task`` averages over (1: a fixed task's one scenario)."""
+    return walls if envs.get_task(task).randomized else 1
 
-    With ``train_walls`` > 0 (a randomized task) the objective is instead the mean f_obj over
-    the first ``train_walls`` walls of the train split: gains tuned for the distribution the
-    agents train on, not for the nominal wall. The result is kept in ``out`` and read back by
-    later calls with the same arguments.
+
+def bees_file(task: str, episodes: int, walls: int, out: Path, seed: int = 0) -> Path:
+    w = bees_walls(task, walls)
+    return out / f"bees-{task}-{max(episodes // w, 1)}-{seed}{f'-walls{w}' if w > 1 else ''}.json"
+
+
+def bees_optimum(
+    task: str, episodes: int, out: Path, seed: int = 0, walls: int = 5
+) -> dict[str, Any]:
+    """A Bees run (Table 1's colony) over the task's f_obj within ``episodes`` rollouts.
+
+    A fixed task: one rollout per evaluation, ``task_objective``. A randomized task: the mean
+    f_obj over its first ``walls`` train walls, so ``episodes // walls`` evaluations. The result
+    is kept in ``out`` and read back by later calls with the same arguments.
     """
-    cache = (
-        out / f"bees-{task}-{max_evals}-{seed}{f'-walls{train_walls}' if train_walls else ''}.json"
-    )
+    cache = bees_file(task, episodes, walls, out, seed)
     if cache.exists():
         return json.loads(cache.read_text())
     spec = envs.get_task(task)
+    w = bees_walls(task, walls)
+    evals = max(episodes // w, 1)
 
     def fun(x: np.ndarray) -> np.ndarray:
-        if not train_walls:
+        if w == 1:
             return task_objective(spec, x, threads=1)
         runs = [
             envs.evaluate(x, spec.scenario_for(s, "train"), feedforward=spec.feedforward,
                           threads=1, seed=s)
-            for s in range(train_walls)
+            for s in range(w)
         ]  # fmt: skip
         return np.mean(runs, axis=0)
 
     t0 = time.perf_counter()
-    res = tune_gains(spec, max_evals, seed=seed, objective=fun)
+    res = tune_gains(spec, evals, seed=seed, objective=fun)
     found = {
         "gains": np.asarray(res.x, dtype=float).tolist(),
         "f_obj_task": float(res.fun),  # the objective it minimised
-        "evals": max_evals,
+        "evals": evals,
+        "nfev": int(res.nfev),
         "seed": seed,
-        "train_walls": train_walls,
+        "train_walls": w if w > 1 else 0,
+        "episodes": int(res.nfev) * w,
         "wall_s": time.perf_counter() - t0,
     }
+    out.mkdir(parents=True, exist_ok=True)
     write_json(cache, found)
     return found
 
 
-def fixed_gains_scores(task: str, gains: ImpedanceGains, n_episodes: int) -> EpisodeScores:
-    """Scores of fixed ``gains`` on the agents' evaluation episodes of ``task``."""
+def fixed_gains_scores(
+    task: str, gains: ImpedanceGains, n_episodes: int, split: str = "test"
+) -> EpisodeScores:
+    """Scores of fixed ``gains`` on the agents' evaluation episodes of ``task`` (``split``)."""
     kwargs = train_rl.env_kwargs_for(
-        task, "test", "offset", fixed_gains=gains.as_array(), objective_window="contact"
+        task, split, "offset", fixed_gains=gains.as_array(), objective_window="contact"
     )
     seeds = [train_rl.EVAL_SEED_BASE + i for i in range(n_episodes)]
     if train_rl.episodes_identical(task, kwargs):
@@ -105,35 +137,162 @@ def fixed_gains_scores(task: str, gains: ImpedanceGains, n_episodes: int) -> Epi
     return EpisodeScores(*(np.resize(getattr(sc, f.name), n_episodes) for f in fields(sc)))
 
 
-def train_one(
-    task: str, mode: str, algo: str, seed: int, steps: int, args: argparse.Namespace
-) -> dict[str, Any]:
-    """Runs (or resumes, or reads) one ``train_rl`` run; returns its final.json."""
-    out = args.out / f"{task}-{mode}-{algo}-{seed}"
-    final = out / "final.json"
-    if final.exists() and json.loads(final.read_text())["timesteps"] >= steps:
-        return json.loads(final.read_text())
-    argv = [
-        "--task", task, "--action-mode", mode, "--algo", algo, "--timesteps", str(steps),
-        "--seed", str(seed), "--out", str(out), "--eval-freq", str(args.eval_freq),
-        "--eval-episodes", str(args.eval_episodes), "--no-progress",
-    ]  # fmt: skip
-    if train_rl.has_checkpoint(out):
-        argv.append("--resume")
-    print("python -m experiments.train_rl " + " ".join(argv), flush=True)
-    status = train_rl.main(argv)
-    if status:  # interrupted (130): the run's checkpoint is written; stop the whole command
-        raise SystemExit(status)
-    return json.loads(final.read_text())
+# -- jobs ----------------------------------------------------------------------------------------
+@dataclass
+class Job:
+    """One process of the plan: its command, the file that says it is done, what it needs."""
+
+    name: str
+    argv: list[str]
+    done: Path
+    needs: tuple[str, ...] = ()
+    steps: int = 0  # a training run: done when its final.json has this many steps
+    prepare: Callable[[], Any] | None = None  # run just before the process starts
+    proc: subprocess.Popen | None = field(default=None, repr=False)
+
+    def finished(self) -> bool:
+        if not self.done.exists():
+            return False
+        return not self.steps or json.loads(self.done.read_text())["timesteps"] >= self.steps
 
 
-def _curves(out: Path, task: str, mode: str, algo: str, seeds: list[int]) -> tuple:
-    """(timesteps, per-seed mean f_obj) of the evaluations common to all seeds."""
-    runs = [np.load(out / f"{task}-{mode}-{algo}-{s}" / "evaluations.npz") for s in seeds]
-    n = min(len(r["timesteps"]) for r in runs)
-    t = runs[0]["timesteps"][:n]
+def run_jobs(jobs: Sequence[Job], n_parallel: int) -> None:
+    """Runs ``jobs`` as processes, ``n_parallel`` at a time, each once its ``needs`` are done.
+
+    Raises:
+        SystemExit: with a job's status when one fails or is interrupted (the others are
+            stopped with SIGINT, so training runs write their checkpoints).
+    """
+    todo = [j for j in jobs if not j.finished()]
+    finished = {j.name for j in jobs if j.finished()}
+    running: list[Job] = []
+    total, t0 = len(todo), time.perf_counter()
+    try:
+        while todo or running:
+            for job in list(todo):
+                if len(running) >= n_parallel:
+                    break
+                if all(n in finished for n in job.needs):
+                    if job.prepare is not None:
+                        job.prepare()
+                    print(" ".join(job.argv), flush=True)
+                    job.proc = subprocess.Popen(job.argv)
+                    running.append(job)
+                    todo.remove(job)
+            time.sleep(0.5)
+            for job in list(running):
+                status = job.proc.poll()
+                if status is None:
+                    continue
+                running.remove(job)
+                if status:
+                    raise SystemExit(status)
+                finished.add(job.name)
+                done = total - len(todo) - len(running)
+                print(f"[{done}/{total} jobs, {time.perf_counter() - t0:.0f} s] {job.name} done",
+                      flush=True)  # fmt: skip
+    finally:
+        for job in running:
+            if job.proc.poll() is None:
+                job.proc.send_signal(2)  # SIGINT: a train_rl run checkpoints and exits 130
+        for job in running:
+            job.proc.wait()
+
+
+def _hyperparams_file(args: argparse.Namespace, algo: str, task: str) -> Path:
+    return args.out / "hyperparams" / f"{algo}-{task}.yml"
+
+
+def write_residual_hyperparams(args: argparse.Namespace, algo: str, task: str) -> Path:
+    """The algorithm's YAML with ``TASK-offset`` training on the task's Bees gains."""
+    import yaml
+
+    gains = read_bees(args, task, args.bees_paper_episodes)["gains"]
+    base = yaml.safe_load((train_rl.HYPERPARAMS_DIR / f"{algo}.yml").read_text())
+    entry = dict(base.get(f"{task}-offset") or {})
+    entry["env_kwargs"] = {**entry.get("env_kwargs", {}), "fixed_gains": gains}
+    base[f"{task}-offset"] = entry
+    path = _hyperparams_file(args, algo, task)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = yaml.safe_dump(base, sort_keys=False)
+    if not path.exists() or path.read_text() != text:
+        write_atomic(path, text)
+    return path
+
+
+def read_bees(args: argparse.Namespace, task: str, episodes: int) -> dict[str, Any]:
+    return json.loads(bees_file(task, episodes, args.bees_walls, args.out).read_text())
+
+
+def run_dir(args: argparse.Namespace, task: str, mode: str, algo: str, seed: int) -> Path:
+    return args.out / f"{task}-{mode}-{algo}-{seed}"
+
+
+def planned_runs(args: argparse.Namespace) -> list[tuple[str, str, str]]:
+    """(task, mode, algo) of every trained row."""
+    return [
+        (task, mode, algo)
+        for task in args.tasks
+        for mode in args.modes
+        for algo in args.algos
+        if mode != "torque" or task in args.torque_tasks
+    ]
+
+
+def agent_episodes(args: argparse.Namespace) -> dict[str, int]:
+    """Each algorithm's budget per seed in episodes."""
+    return {a: getattr(args, f"{a}_steps") // EPISODE_STEPS for a in args.algos}
+
+
+def bees_budgets(args: argparse.Namespace) -> list[int]:
+    """The Bees budgets in episodes: each agent's, and the paper's."""
+    return sorted({*agent_episodes(args).values(), args.bees_paper_episodes})
+
+
+def plan(args: argparse.Namespace) -> list[Job]:
+    """Every job of the page: the Bees runs, then the training runs (offset after its Bees)."""
+    py = sys.executable
+    jobs = []
+    for task in args.tasks:
+        for episodes in bees_budgets(args):
+            argv = [py, "-m", "experiments.rl_baselines", "--bees-only", "--tasks", task,
+                    "--bees-episodes", str(episodes), "--bees-walls", str(args.bees_walls),
+                    "--out", str(args.out)]  # fmt: skip
+            done = bees_file(task, episodes, args.bees_walls, args.out)
+            jobs.append(Job(f"bees {task} {episodes}", argv, done))
+    for task, mode, algo in planned_runs(args):
+        steps = getattr(args, f"{algo}_steps")
+        hp = train_rl.load_hyperparams(algo, task, mode, None)
+        for seed in args.seeds:
+            out = run_dir(args, task, mode, algo, seed)
+            argv = [
+                py, "-m", "experiments.train_rl", "--task", task, "--action-mode", mode,
+                "--algo", algo, "--timesteps", str(steps), "--seed", str(seed),
+                "--out", str(out), "--eval-freq", str(max(steps // args.evals_per_run, 1)),
+                "--eval-episodes", str(args.eval_episodes), "--no-progress",
+                "--num-envs", str(hp.get("n_envs", 1)), "--env-threads", "1",
+            ]  # fmt: skip
+            needs: tuple[str, ...] = ()
+            prepare = None
+            if mode == "offset":  # a residual policy on the task's own Bees gains
+                argv += ["--hyperparams", str(_hyperparams_file(args, algo, task))]
+                needs = (f"bees {task} {args.bees_paper_episodes}",)
+                prepare = functools.partial(write_residual_hyperparams, args, algo, task)
+            if train_rl.has_checkpoint(out):
+                argv.append("--resume")
+            name = f"{task}/{mode}/{algo}/{seed}"
+            jobs.append(Job(name, argv, out / "final.json", needs, steps, prepare))
+    return jobs
+
+
+# -- the record ----------------------------------------------------------------------------------
+def _curves(out: Path, runs: Sequence[Path]) -> tuple[np.ndarray, np.ndarray]:
+    """(timesteps, per-seed mean f_obj at each evaluation) of the evaluations all runs have."""
+    loaded = [np.load(r / "evaluations.npz") for r in runs]
+    n = min(len(r["timesteps"]) for r in loaded)
+    t = loaded[0]["timesteps"][:n]
     f = []
-    for r in runs:
+    for r in loaded:
         res = -np.asarray(r["results"][:n], dtype=float)  # f_obj, +inf without contact
         f.append(
             [np.mean(row[np.isfinite(row)]) if np.isfinite(row).any() else np.nan for row in res]
@@ -141,221 +300,315 @@ def _curves(out: Path, task: str, mode: str, algo: str, seeds: list[int]) -> tup
     return t, np.array(f)
 
 
-def plot_task(task: str, results: dict[str, Any], args: argparse.Namespace, path: Path) -> None:
-    """One panel per action mode: f_obj (log) against env steps, mean ± std band over seeds."""
+def flatness(t: np.ndarray, f: np.ndarray) -> dict[str, Any]:
+    """The flatness test on per-seed curves ``f`` (seeds, evaluations) of f_obj at ``t``.
+
+    gain: how much the mean f_obj over seeds fell over the last ``FLAT_TAIL`` of the budget
+    (positive: still improving); spread: the std over seeds of the final f_obj (ddof 1).
+    """
+    final = t[-1]
+    k = int(np.argmin(np.abs(t - (1 - FLAT_TAIL) * final)))
+    mean = np.nanmean(f, axis=0)
+    gain = float(mean[k] - mean[-1])
+    spread = float(np.nanstd(f[:, -1], ddof=1)) if f.shape[0] > 1 else float("nan")
+    return {"from_step": int(t[k]), "gain": gain, "spread": spread, "flat": bool(gain < spread)}
+
+
+def run_record(args: argparse.Namespace, task: str, mode: str, algo: str) -> dict[str, Any]:
+    """One trained row from its runs' final.json and evaluations."""
+    dirs = [run_dir(args, task, mode, algo, s) for s in args.seeds]
+    finals = [json.loads((d / "final.json").read_text()) for d in dirs]
+    every = np.array([np.inf if v is None else -v for f in finals for v in f["returns"]])
+    mean, std, bad = summary(-every)
+    t, f = _curves(args.out, dirs)
+    row = {
+        "timesteps": finals[0]["timesteps"],
+        "num_envs": finals[0].get("num_envs"),
+        "seeds": list(args.seeds),
+        "mean": mean,
+        "std": std,
+        "seed_means": [f["mean_return"] for f in finals],
+        "bad": bad,
+        "n": int(every.size),
+        "train_wall_s": float(np.mean([f["train_wall_s"] for f in finals])),
+        "wall_s": float(np.mean([f["wall_s"] for f in finals])),
+        "steps_per_s": float(np.mean([f["env_steps_per_s"] for f in finals])),
+        "t1": float(np.nanmean([np.nan if v is None else v for f in finals for v in f["t1"]])),
+        "curve": {"timesteps": t.tolist(), "f_obj": f.tolist()},
+        "flatness": flatness(t, f),
+    }
+    if mode == "offset":
+        row["fixed_gains"] = finals[0]["hyperparams"]["env_kwargs"].get("fixed_gains")
+    if "ood_returns" in finals[0]:
+        ood = np.array([-np.inf if v is None else v for f in finals for v in f["ood_returns"]])
+        row["ood_mean"], row["ood_std"], row["ood_bad"] = summary(ood)
+    return row
+
+
+def fixed_record(args: argparse.Namespace, task: str) -> dict[str, Any]:
+    """The fixed-gains rows of ``task``: the paper's two sets and every Bees budget."""
+    candidates: list[tuple[str, ImpedanceGains, dict[str, Any]]] = [
+        ("paper initial", PAPER_INITIAL, {}),
+        ("paper optimum", PAPER_OPTIMUM, {}),
+    ]
+    for episodes in bees_budgets(args):
+        found = read_bees(args, task, episodes)
+        name = f"Bees, {found['episodes']} episodes"
+        candidates.append((name, ImpedanceGains.from_array(found["gains"]), found))
+    randomized = envs.get_task(task).randomized
+    fixed: dict[str, Any] = {}
+    for name, g, found in candidates:
+        sc = fixed_gains_scores(task, g, args.eval_episodes)
+        mean, std, bad = summary(sc.returns)
+        fixed[name] = {
+            "gains": g.as_array().tolist(), "mean": mean, "std": std, "bad": bad,
+            "n": int(sc.returns.size), "t1": float(np.nanmean(sc.t1)), **found,
+        }  # fmt: skip
+        if randomized:
+            ood = fixed_gains_scores(task, g, args.eval_episodes, split="ood")
+            fixed[name]["ood_mean"], fixed[name]["ood_std"], fixed[name]["ood_bad"] = summary(
+                ood.returns
+            )
+    return fixed
+
+
+# -- the page ------------------------------------------------------------------------------------
+def _fmt(mean: float, std: float) -> str:
+    return "no contact" if not np.isfinite(mean) else f"{mean:.4g} ± {std:.2g}"
+
+
+def budget_episodes(entry: dict[str, Any]) -> str:
+    """The learning or search budget of one row, in episodes (full rollouts) per seed."""
+    if "timesteps" in entry:
+        steps = entry["timesteps"]
+        return f"{steps // EPISODE_STEPS} ({steps} env steps)"
+    if "episodes" not in entry:
+        return "0 (Table 2's gains)"
+    walls = entry.get("train_walls") or 0
+    if walls:
+        return f"{entry['episodes']} ({entry['nfev']} evaluations x {walls} walls)"
+    return f"{entry['episodes']} ({entry['nfev']} evaluations)"
+
+
+def _flat(r: dict[str, Any]) -> str:
+    fl = r["flatness"]
+    mark = "yes" if fl["flat"] else "**no**"
+    return f"{mark}: {fl['gain']:.3g} vs {fl['spread']:.3g}"
+
+
+def table(results: dict[str, Any]) -> str:
+    """The markdown table of docs/rl.md."""
+    ood = any("ood_mean" in e for f in results["fixed"].values() for e in f.values())
+    lines = [
+        "| task | controller | action mode | budget per seed [episodes] "
+        "| return (−f_obj), mean ± std "
+        + ("| on ood walls " if ood else "")
+        + "| without contact or diverged | first contact [s] "
+        "| flat (last 20 %: f_obj gain vs seed spread) | train wall per seed [s] | env steps/s |",
+        "|---|---|---|---|---|" + ("---|" if ood else "") + "---|---|---|---|---|",
+    ]
+
+    def ood_cell(e: dict[str, Any]) -> str:
+        if not ood:
+            return ""
+        return f" {_fmt(e['ood_mean'], e['ood_std'])} |" if "ood_mean" in e else " — |"
+
+    for task, fixed in results["fixed"].items():
+        for name, e in fixed.items():
+            g = ", ".join(f"{v:.4g}" for v in e["gains"])
+            lines.append(
+                f"| {task} | fixed gains: {name} ({g}) | — | {budget_episodes(e)} "
+                f"| {_fmt(e['mean'], e['std'])} |{ood_cell(e)} {e['bad']} of {e['n']} "
+                f"| {e['t1']:.2f} | — | — | — |"
+            )
+        for key, r in results["runs"].items():
+            t, mode, algo = key.split("/")
+            if t != task:
+                continue
+            lines.append(
+                f"| {task} | {algo.upper()} | {mode} | {budget_episodes(r)} "
+                f"| {_fmt(r['mean'], r['std'])} |{ood_cell(r)} {r['bad']} of {r['n']} "
+                f"| {r['t1']:.2f} | {_flat(r)} | {r['train_wall_s']:.0f} | {r['steps_per_s']:.0f} |"
+            )
+    return "\n".join(lines)
+
+
+def verdicts(results: dict[str, Any]) -> str:
+    """One verdict per task, from the equal-budget rows of the record."""
+    out = []
+    for task, fixed in results["fixed"].items():
+        runs = {k: r for k, r in results["runs"].items() if k.startswith(f"{task}/")}
+        if not runs:
+            continue
+        lines = [f"- **`{task}`.**"]
+        for key, r in sorted(runs.items(), key=lambda kv: -kv[1]["mean"]):
+            _, mode, algo = key.split("/")
+            ep = r["timesteps"] // EPISODE_STEPS
+            bees = [(n, e) for n, e in fixed.items() if e.get("episodes") is not None]
+            equal = min(bees, key=lambda ne: abs(ne[1]["episodes"] - ep))
+            word = "beats" if r["mean"] > equal[1]["mean"] else "trails"
+            flat = "" if r["flatness"]["flat"] else " (its curve has not flattened)"
+            lines.append(
+                f"  {algo.upper()} `{mode}` ({ep} episodes, f_obj {-r['mean']:.4g}) {word} "
+                f"Bees at {equal[1]['episodes']} episodes (f_obj {-equal[1]['mean']:.4g}){flat}."
+            )
+        best_name, best = max(fixed.items(), key=lambda kv: kv[1]["mean"])
+        top_key, top = max(runs.items(), key=lambda kv: kv[1]["mean"])
+        who = "an agent" if top["mean"] > best["mean"] else "fixed gains"
+        lines.append(
+            f"  Best on the test episodes: {who} — "
+            + (
+                f"{top_key.split('/')[2].upper()} `{top_key.split('/')[1]}`, f_obj "
+                f"{-top['mean']:.4g}, against {best_name} {-best['mean']:.4g}."
+                if who == "an agent"
+                else f"{best_name} ({', '.join(f'{v:.4g}' for v in best['gains'])}), f_obj "
+                f"{-best['mean']:.4g}, against the best agent "
+                f"({top_key.split('/')[2].upper()} `{top_key.split('/')[1]}`) {-top['mean']:.4g}."
+            )
+        )
+        out.append(" ".join(lines))
+    return "\n".join(out)
+
+
+def table_of_record(path: Path) -> str:
+    """The table of docs/rl.md as ``table`` writes it from the record ``path``."""
+    return table(json.loads(Path(path).read_text()))
+
+
+def plot_task(task: str, results: dict[str, Any], path: Path) -> None:
+    """One panel per action mode: f_obj (log) against env steps, mean and min..max over seeds."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    modes = [m for m in args.modes if any(k.startswith(f"{task}/{m}/") for k in results["runs"])]
+    modes = [m for m in ACTION_MODES if any(k.startswith(f"{task}/{m}/") for k in results["runs"])]
     fig, axes = plt.subplots(1, len(modes), figsize=(4.2 * len(modes), 3.9), squeeze=False)
     for ax, mode in zip(axes[0], modes, strict=True):
         for algo, color in (("sac", "tab:blue"), ("ppo", "tab:orange")):
-            if f"{task}/{mode}/{algo}" not in results["runs"]:
+            r = results["runs"].get(f"{task}/{mode}/{algo}")
+            if r is None:
                 continue
-            t, f = _curves(args.out, task, mode, algo, args.seeds)
-            n = len(args.seeds)
-            ax.plot(
-                t, np.nanmean(f, axis=0), color=color, label=f"{algo.upper()}: mean of {n} seeds"
-            )
-            ax.fill_between(t, np.nanmin(f, axis=0), np.nanmax(f, axis=0), color=color, alpha=0.25)
-        styles = {"paper initial": ":", "paper optimum": "--", "Bees": "-"}
-        for name, e in results["fixed"][task].items():
-            ax.axhline(-e["mean"], color="k", ls=styles.get(name, "-."), lw=0.9,
-                       label=f"fixed gains: {name}")  # fmt: skip
+            t, f = np.array(r["curve"]["timesteps"]), np.array(r["curve"]["f_obj"], dtype=float)
+            ep = t / EPISODE_STEPS
+            ax.plot(ep, np.nanmean(f, axis=0), color=color,
+                    label=f"{algo.upper()}: mean of {f.shape[0]} seeds")  # fmt: skip
+            ax.fill_between(ep, np.nanmin(f, axis=0), np.nanmax(f, axis=0), color=color, alpha=0.25)
+            ax.axvline(r["flatness"]["from_step"] / EPISODE_STEPS, color=color, lw=0.6, ls=":")
+        for i, (name, e) in enumerate(results["fixed"][task].items()):
+            ax.axhline(-e["mean"], color=f"C{i + 2}", ls="--", lw=0.9, label=f"fixed: {name}")
         ax.set_yscale("log")
-        ax.set_xlabel("env steps")
+        ax.set_xlabel("episodes trained (1200 env steps each)")
         ax.set_title(f"{task}: {mode}")
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("f_obj on held-out episodes (lower is better)")
     handles, labels = axes[0][0].get_legend_handles_labels()
-    for ax in axes[0][1:]:  # every algorithm that appears in any panel
+    for ax in axes[0][1:]:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             if lab not in labels:
                 handles.append(h)
                 labels.append(lab)
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
-    fig.suptitle(f"{task}: band = min..max over seeds", fontsize=9)
-    fig.tight_layout(rect=(0, 0.17, 1, 1))
+    fig.suptitle(f"{task}: band = min..max over seeds; dotted: start of the last 20 %", fontsize=9)
+    fig.tight_layout(rect=(0, 0.22, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80)
     plt.close(fig)
 
 
-def _fmt(mean: float, std: float) -> str:
-    return "no contact" if not np.isfinite(mean) else f"{mean:.4g} ± {std:.2g}"
+def publish(results: dict[str, Any], args: argparse.Namespace) -> None:
+    """Writes docs/rl/results.json, the curves and the tables between the markers of docs/rl.md."""
+    write_json(args.docs / "rl" / f"{_prefix(args.section)}results.json", results)
+    for task in results["fixed"]:
+        plot_task(task, results, args.docs / "rl" / f"{_prefix(args.section)}curves_{task}.png")
+    doc = args.docs / "rl.md"
+    text = doc.read_text() if doc.exists() else "# RL baselines\n"
+    for section, body in ((args.section, table(results)), (f"{args.section}-verdicts",
+                                                           verdicts(results))):  # fmt: skip
+        begin, end = _markers(section)
+        if begin not in text:
+            text += f"\n{begin}\n{end}\n"
+        head, rest = text.split(begin, 1)
+        _, tail = rest.split(end, 1)
+        text = f"{head}{begin}\n{body}\n{end}{tail}"
+    write_atomic(doc, text)
+    print(table(results))
+    print(verdicts(results), flush=True)
 
 
-EPISODE_STEPS = 1200
-"""Env steps of one episode (12 s at 10 ms per env step): one full rollout of the scenario."""
-
-
-def budget_episodes(entry: dict[str, Any]) -> str:
-    """The learning or search budget of one row, in episodes (full rollouts) per seed.
-
-    A fixed-gains row is its search: the paper's gains cost us none, a Bees run one rollout per
-    evaluation (per training wall when tuned over several). An agent row: its env steps.
-    """
-    if "timesteps" in entry:
-        steps = entry["timesteps"]
-        return f"{steps / EPISODE_STEPS:.0f} ({steps} env steps)"
-    if "evals" not in entry:
-        return "0 (Table 2's gains)"
-    walls = entry.get("train_walls") or 0
-    if walls:
-        return f"{entry['evals'] * walls} ({entry['evals']} evaluations x {walls} walls)"
-    return f"{entry['evals']} ({entry['evals']} evaluations)"
-
-
-def table(results: dict[str, Any], args: argparse.Namespace) -> str:
-    """The markdown table of docs/rl.md."""
-    lines = [
-        "| task | controller | action mode | budget per seed [episodes] "
-        "| return (−f_obj), mean ± std "
-        "| episodes without contact or diverged | first contact [s] | train wall per seed [s] "
-        "| env steps/s |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for task in args.tasks:
-        fixed = results["fixed"][task]
-        for name, e in fixed.items():
-            g = ", ".join(f"{v:.4g}" for v in e["gains"])
-            lines.append(
-                f"| {task} | fixed gains: {name} ({g}) | — | {budget_episodes(e)} "
-                f"| {_fmt(e['mean'], e['std'])} | {e['bad']} of {e['n']} | {e['t1']:.2f} | — | — |"
-            )
-        for mode in args.modes:
-            for algo in args.algos:
-                key = f"{task}/{mode}/{algo}"
-                if key not in results["runs"]:
-                    continue
-                r = results["runs"][key]
-                lines.append(
-                    f"| {task} | {algo.upper()} | {mode} | {budget_episodes(r)} "
-                    f"| {_fmt(r['mean'], r['std'])} "
-                    f"| {r['bad']} of {r['n']} | {r['t1']:.2f} | {r['train_wall_s']:.0f} "
-                    f"| {r['steps_per_s']:.0f} |"
-                )
-    return "\n".join(lines)
-
-
-def table_of_record(path: Path) -> str:
-    """The table of docs/rl.md as ``table`` writes it from the record ``path``."""
-    results = json.loads(Path(path).read_text())
-    done = argparse.Namespace(
-        tasks=list(results["fixed"]), modes=list(ACTION_MODES), algos=list(train_rl.ALGOS)
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``python -m experiments.rl_baselines``."""
+    p = argparse.ArgumentParser(
+        prog="python -m experiments.rl_baselines",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    return table(results, done)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Trains what is missing, scores the fixed gains and writes docs/rl."""
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    at_least = train_rl._int_at_least
     p.add_argument(
         "--tasks", nargs="+", type=train_rl._task_name, default=["paper", "realistic", "randomized"]
     )
-    p.add_argument("--sac-tasks", nargs="+", type=train_rl._task_name, default=["paper"])
     p.add_argument("--modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
-    p.add_argument("--algos", nargs="+", choices=train_rl.ALGOS, default=list(train_rl.ALGOS))
-    p.add_argument("--sac-modes", nargs="+", choices=ACTION_MODES, default=["gains"])
-    p.add_argument("--ppo-modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
+    p.add_argument("--algos", nargs="+", choices=train_rl.ALGOS, default=["ppo", "sac"])
     p.add_argument("--torque-tasks", nargs="+", type=train_rl._task_name, default=["paper"])
-    p.add_argument("--seeds", nargs="+", type=train_rl._int_at_least(0), default=[0, 1, 2])
-    p.add_argument("--sac-steps", type=train_rl._int_at_least(1), default=3600)
-    p.add_argument("--ppo-steps", type=train_rl._int_at_least(1), default=9600)
-    p.add_argument("--eval-freq", type=train_rl._int_at_least(1), default=4800)
-    p.add_argument("--eval-episodes", type=train_rl._int_at_least(1), default=10)
-    p.add_argument("--bees-evals", type=train_rl._int_at_least(1), default=400)
+    p.add_argument("--seeds", nargs="+", type=at_least(0), default=[0, 1, 2])
+    p.add_argument("--ppo-steps", type=at_least(EPISODE_STEPS), default=491_520)
+    p.add_argument("--sac-steps", type=at_least(EPISODE_STEPS), default=120_000)
+    p.add_argument("--evals-per-run", type=at_least(2), default=20)
+    p.add_argument("--eval-episodes", type=at_least(1), default=10)
     p.add_argument(
-        "--bees-train-walls",
-        type=train_rl._int_at_least(0),
+        "--bees-walls",
+        type=at_least(1),
         default=5,
-        help="randomized tasks: also Bees over the mean f_obj of this many train walls",
+        help="randomized tasks: Bees minimises the mean f_obj over this many train walls",
     )
+    p.add_argument(
+        "--bees-paper-episodes",
+        type=at_least(1),
+        default=PAPER_EPISODES,
+        help="the long Bees budget (the paper's) whose gains the offset agents perturb",
+    )
+    p.add_argument("--jobs", type=at_least(1), default=1, help="processes at a time")
     p.add_argument("--out", type=Path, default=Path("results/rl"))
     p.add_argument("--docs", type=Path, default=Path("docs"))
     p.add_argument(
         "--section",
         default="main",
-        help="names the table's markers in docs/rl.md and the files in docs/rl/ (main: none)",
+        help="names the tables' markers in docs/rl.md and the files in docs/rl/ (main: none)",
     )
-    args = p.parse_args(argv)
-    steps = {"sac": args.sac_steps, "ppo": args.ppo_steps}
+    p.add_argument("--bees-only", action="store_true", help="only the Bees run(s), no page")
+    p.add_argument(
+        "--bees-episodes", type=at_least(1), default=None, help="with --bees-only: one budget"
+    )
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs what is missing (``--jobs`` at a time), scores the fixed gains, writes docs/rl."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.bees_only:
+        for task in args.tasks:
+            for episodes in [args.bees_episodes] if args.bees_episodes else bees_budgets(args):
+                print(json.dumps(bees_optimum(task, episodes, args.out, walls=args.bees_walls)))
+        return 0
+    if args.bees_episodes is not None:
+        parser.error("--bees-episodes goes with --bees-only")
+    missing = train_rl.missing_extra()
+    if missing:
+        print(f"rl_baselines: {missing}", file=sys.stderr)
+        return 1
     t0 = time.perf_counter()
-    cmd = sys.argv[1:] if argv is None else argv
+    run_jobs(plan(args), args.jobs)
+    cmd = sys.argv[1:] if argv is None else list(argv)
     results: dict[str, Any] = {"command": cmd, "runs": {}, "fixed": {}}
     for task in args.tasks:
-        found = {"Bees": bees_optimum(task, args.bees_evals, args.out)}
-        candidates = [
-            ("paper initial", PAPER_INITIAL),
-            ("paper optimum", PAPER_OPTIMUM),
-            ("Bees", ImpedanceGains.from_array(found["Bees"]["gains"])),
-        ]
-        if envs.get_task(task).randomized and args.bees_train_walls:
-            name = f"Bees over {args.bees_train_walls} train walls"
-            found[name] = bees_optimum(
-                task, args.bees_evals, args.out, train_walls=args.bees_train_walls
-            )
-            candidates.append((name, ImpedanceGains.from_array(found[name]["gains"])))
-        fixed: dict[str, Any] = {}
-        for name, g in candidates:
-            sc = fixed_gains_scores(task, g, args.eval_episodes)
-            mean, std, bad = summary(sc.returns)
-            fixed[name] = {"gains": g.as_array().tolist(), "mean": mean, "std": std, "bad": bad,
-                           "n": int(sc.returns.size), "t1": float(np.nanmean(sc.t1))}  # fmt: skip
-        for name, info in found.items():
-            fixed[name].update(info)
-        results["fixed"][task] = fixed
-        for mode in args.modes:
-            for algo in args.algos:
-                if (
-                    mode not in getattr(args, f"{algo}_modes")
-                    or (algo == "sac" and task not in args.sac_tasks)
-                    or (mode == "torque" and task not in args.torque_tasks)
-                ):
-                    continue
-                finals = [train_one(task, mode, algo, s, steps[algo], args) for s in args.seeds]
-                every = np.array(
-                    [np.inf if v is None else -v for f in finals for v in f["returns"]]
-                )  # f_obj of each episode of each seed
-                mean, std, bad = summary(-every)
-                results["runs"][f"{task}/{mode}/{algo}"] = {
-                    "timesteps": finals[0]["timesteps"],
-                    "seeds": args.seeds,
-                    "mean": mean,
-                    "std": std,
-                    "seed_means": [f["mean_return"] for f in finals],
-                    "bad": bad,
-                    "n": int(every.size),
-                    "train_wall_s": float(np.mean([f["train_wall_s"] for f in finals])),
-                    "wall_s": float(np.mean([f["wall_s"] for f in finals])),
-                    "steps_per_s": float(np.mean([f["env_steps_per_s"] for f in finals])),
-                    "t1": float(
-                        np.nanmean([np.nan if v is None else v for f in finals for v in f["t1"]])
-                    ),
-                }
-        name = f"{_prefix(args.section)}curves_{task}.png"
-        plot_task(task, results, args, args.docs / "rl" / name)
-        publish(results, args, time.perf_counter() - t0)  # after each task: a partial table
+        results["fixed"][task] = fixed_record(args, task)
+        for task_, mode, algo in planned_runs(args):
+            if task_ == task:
+                results["runs"][f"{task}/{mode}/{algo}"] = run_record(args, task, mode, algo)
+    results["wall_s"] = time.perf_counter() - t0
+    publish(results, args)
     return 0
-
-
-def publish(results: dict[str, Any], args: argparse.Namespace, wall_s: float) -> None:
-    """Writes docs/rl/results.json and the table between the markers of docs/rl.md."""
-    results["wall_s"] = wall_s
-    write_json(args.docs / "rl" / f"{_prefix(args.section)}results.json", results)
-    done = argparse.Namespace(**{**vars(args), "tasks": list(results["fixed"])})
-    doc = args.docs / "rl.md"
-    begin, end = _markers(args.section)
-    text = doc.read_text() if doc.exists() else "# RL baselines\n"
-    if begin not in text:
-        text += f"\n{begin}\n{end}\n"
-    head, rest = text.split(begin, 1)
-    _, tail = rest.split(end, 1)
-    write_atomic(doc, f"{head}{begin}\n{table(results, done)}\n{end}{tail}")
-    print(table(results, done))
-    print(f"wall time so far {wall_s:.0f} s", flush=True)
 
 
 if __name__ == "__main__":

@@ -295,6 +295,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="train on N envs of the native vector env (envs.vector_env, through envs.sb3); "
         "default: the entry's n_envs single envs in a DummyVecEnv",
     )
+    p.add_argument(
+        "--env-threads",
+        type=_int_at_least(1),
+        default=None,
+        help="threads of the native vector env's batch (default: every core; the numbers are "
+        "the same for any count)",
+    )
     return p
 
 
@@ -417,6 +424,7 @@ class Run:
         )
         eval_kw = {**train_kw, "objective_window": "contact"}  # the paper's score
         self.eval_kwargs = env_kwargs_for(self.args.task, "test", self.args.action_mode, **eval_kw)
+        self.ood_kwargs = env_kwargs_for(self.args.task, "ood", self.args.action_mode, **eval_kw)
 
     def _make_venv(self, state: dict[str, Any] | None):
         from stable_baselines3.common.env_util import make_vec_env
@@ -437,6 +445,7 @@ class Run:
             vec = gym.make_vec(
                 envs.ENV_ID,
                 num_envs=self.args.num_envs,
+                threads=getattr(self.args, "env_threads", None),
                 vectorization_mode="vector_entry_point",
                 **self.train_kwargs,
             )
@@ -781,6 +790,10 @@ class Run:
             "trained_steps": t,
         }
         final["env_steps_per_s"] = final["trained_steps"] / max(final["train_wall_s"], 1e-9)
+        if envs.get_task(self.args.task).randomized:  # and on walls outside the training range
+            ood = run_episodes(env_factory(self.ood_kwargs), self.policy(), self.eval_seeds)
+            final["ood_returns"] = [r if math.isfinite(r) else None for r in ood.returns.tolist()]
+            final["ood_touched"] = ood.touched.tolist()
         write_json(self.out / "final.json", final)
         self.venv.close()
         return final

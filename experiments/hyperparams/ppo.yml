@@ -8,16 +8,18 @@
 #   and early termination by divergence).
 # - normalize: as rl-zoo does for MuJoCo PPO; observations span 0.08 to 75 in std and per-step
 #   rewards differ by ~3500x between action modes.
-# - n_steps 1200 = one episode per update; log_std_init -1 (std 0.37): with std 1 most
-#   actions saturate at the box edges, and gains that jump across the box every 10 ms
-#   cost far more than the tuned ones.
+# - n_envs 16, n_steps 128: a 2048-step rollout (1.7 episodes) per update, as rl-zoo's
+#   vectorised MuJoCo entries; batch 256 x 10 epochs = 80 gradient steps per update, so the
+#   16-env native vector env (train_rl --num-envs 16) trains at ~3.5k env steps/s on 2 cores.
+# - log_std_init -1 (std 0.37): with std 1 most actions saturate at the box edges, and gains
+#   that jump across the box every 10 ms cost far more than the tuned ones.
 default:
   policy: MlpPolicy
-  n_envs: 1
+  n_envs: 16
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   env_kwargs: {objective_window: episode, divergence_penalty: 100000.0}
-  n_steps: 1200
-  batch_size: 120
+  n_steps: 128
+  batch_size: 256
   n_epochs: 10
   learning_rate: 0.0003
   gamma: 0.99

@@ -12,16 +12,17 @@
 # - normalize: observations span 0.08 (x_d std) to 75 N (Fn std) and per-step rewards range
 #   from ~0.02 (gains) to ~70 (torque, random actions) on one task: VecNormalize lets one set
 #   of learning rates serve every task and action mode (the replay buffer keeps raw values).
-# - net [64, 64], one env, one gradient step per env step: the budgets here are ~10 episodes
-#   of 1200 steps on a shared 2-core CPU.
+# - net [64, 64]; n_envs 8 with train_freq 1 and gradient_steps 1: one gradient step per 8 env
+#   steps (one per step of the 8-env vector env, train_rl --num-envs 8), ~800 env steps/s on
+#   2 cores; the buffer holds the whole run (buffer_size >= the published 120 000 steps).
 default:
   policy: MlpPolicy
-  n_envs: 1
+  n_envs: 8
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   env_kwargs: {objective_window: episode, divergence_penalty: 100000.0}
   learning_rate: 0.0003
-  buffer_size: 100000
-  learning_starts: 1200
+  buffer_size: 300000
+  learning_starts: 2400
   batch_size: 256
   tau: 0.005
   gamma: 0.99
