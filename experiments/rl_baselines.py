@@ -2,11 +2,12 @@
 
     python -m experiments.rl_baselines --jobs 2     # the published set (defaults below)
 
-Defaults: tasks paper, realistic and randomized; PPO (491 520 env steps = 409.6 episodes per
-seed, 16 envs of the native vector env) and SAC (120 000 env steps = 100 episodes, 8 envs) in
+Defaults: tasks paper, realistic and randomized; PPO (737 280 env steps = 614.4 episodes per
+seed, 16 envs of the native vector env) and SAC (150 000 env steps = 125 episodes, 8 envs) in
 the ``gains`` and ``offset`` modes of every task and the ``torque`` mode of ``paper``; seeds 0,
-1, 2; 20 evaluations of 10 held-out episodes per run (the test split, and for a randomized task
-the ood split at the end).
+1, 2; an evaluation of 10 held-out episodes every 36 864 (PPO) or 7 500 (SAC) env steps, 20
+per run (the test split, and for a randomized task the ood split at the end). The evaluation
+period does not depend on the budget, so a longer ``--ppo-steps`` resumes the runs.
 
 Fixed gains beside them, scored on the same evaluation episodes: the paper's initial gains, its
 optimum, and Bees (Table 1's colony, ``bees.minimize`` from the task's ``x0``) tuned with each
@@ -32,6 +33,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -194,9 +196,13 @@ def run_jobs(jobs: Sequence[Job], n_parallel: int) -> None:
     finally:
         for job in running:
             if job.proc.poll() is None:
-                job.proc.send_signal(2)  # SIGINT: a train_rl run checkpoints and exits 130
+                job.proc.send_signal(signal.SIGINT)  # a train_rl run checkpoints, exits 130
         for job in running:
-            job.proc.wait()
+            try:
+                job.proc.wait(timeout=120)
+            except subprocess.TimeoutExpired:  # a Bees run (no checkpoint) that ignores SIGINT
+                job.proc.kill()
+                job.proc.wait()
 
 
 def _hyperparams_file(args: argparse.Namespace, algo: str, task: str) -> Path:
@@ -268,7 +274,7 @@ def plan(args: argparse.Namespace) -> list[Job]:
             argv = [
                 py, "-m", "experiments.train_rl", "--task", task, "--action-mode", mode,
                 "--algo", algo, "--timesteps", str(steps), "--seed", str(seed),
-                "--out", str(out), "--eval-freq", str(max(steps // args.evals_per_run, 1)),
+                "--out", str(out), "--eval-freq", str(getattr(args, f"{algo}_eval_freq")),
                 "--eval-episodes", str(args.eval_episodes), "--no-progress",
                 "--num-envs", str(hp.get("n_envs", 1)), "--env-threads", "1",
             ]  # fmt: skip
@@ -551,9 +557,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algos", nargs="+", choices=train_rl.ALGOS, default=["ppo", "sac"])
     p.add_argument("--torque-tasks", nargs="+", type=train_rl._task_name, default=["paper"])
     p.add_argument("--seeds", nargs="+", type=at_least(0), default=[0, 1, 2])
-    p.add_argument("--ppo-steps", type=at_least(EPISODE_STEPS), default=491_520)
-    p.add_argument("--sac-steps", type=at_least(EPISODE_STEPS), default=120_000)
-    p.add_argument("--evals-per-run", type=at_least(2), default=20)
+    p.add_argument("--ppo-steps", type=at_least(EPISODE_STEPS), default=737_280)
+    p.add_argument("--sac-steps", type=at_least(EPISODE_STEPS), default=150_000)
+    p.add_argument(
+        "--ppo-eval-freq", type=at_least(1), default=36_864, help="env steps (18 PPO updates)"
+    )
+    p.add_argument("--sac-eval-freq", type=at_least(1), default=7_500, help="env steps")
     p.add_argument("--eval-episodes", type=at_least(1), default=10)
     p.add_argument(
         "--bees-walls",
@@ -598,6 +607,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rl_baselines: {missing}", file=sys.stderr)
         return 1
     t0 = time.perf_counter()
+    # SIGTERM (kill, a batch system) stops as Ctrl-C does: the running jobs checkpoint first
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     run_jobs(plan(args), args.jobs)
     cmd = sys.argv[1:] if argv is None else list(argv)
     results: dict[str, Any] = {"command": cmd, "runs": {}, "fixed": {}}

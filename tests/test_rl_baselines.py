@@ -22,9 +22,8 @@ def test_flatness_says_no_while_the_last_fifth_improves_more_than_the_seed_sprea
 
 
 def test_the_plan_has_bees_at_each_agent_budget_and_offset_waits_for_the_long_bees(tmp_path):
-    args = rb.build_parser().parse_args(
-        ["--tasks", "paper", "randomized", "--out", str(tmp_path), "--ppo-steps", "24000"]
-    )
+    argv = ["--tasks", "paper", "randomized", "--out", str(tmp_path)]
+    args = rb.build_parser().parse_args([*argv, "--ppo-steps", "24000", "--sac-steps", "120000"])
     jobs = {j.name: j for j in rb.plan(args)}
     assert rb.bees_budgets(args) == [20, 100, 18_243]  # PPO's, SAC's, the paper's
     assert {n for n in jobs if n.startswith("bees paper")} == {
