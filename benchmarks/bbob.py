@@ -43,7 +43,7 @@ import numpy as np
 
 import bees
 from experiments.io import write_atomic
-from experiments.optimizers import OPTIMIZERS, BudgetExhausted, run_optimizer
+from experiments.league.optimizers import OPTIMIZERS, BudgetExhausted, run_optimizer
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))

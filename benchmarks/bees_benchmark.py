@@ -57,7 +57,7 @@ import bees
 from bees.problems import PROBLEMS, STANDARD, Problem
 from controllers.paper import TABLE1
 from experiments.io import write_atomic
-from experiments.optimizers import BudgetExhausted, Counter
+from experiments.league.optimizers import BudgetExhausted, Counter
 
 TOL = 1e-3
 

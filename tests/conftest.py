@@ -30,7 +30,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 @pytest.fixture(scope="session")
 def quick(tmp_path_factory):
     """``reproduce_paper --quick --no-video``: its folder and its results.json."""
-    from experiments import reproduce_paper
+    from experiments.paper import reproduce as reproduce_paper
 
     out = tmp_path_factory.mktemp("quick")
     assert reproduce_paper.main(["--quick", "--no-video", "--out", str(out)]) == 0

@@ -7,7 +7,7 @@ import pytest
 from controllers.exceptions import InvalidParameterError
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM
 from envs import Scenario, make_model, simulate
-from experiments.analytic_twin import (
+from experiments.studies.analytic_twin import (
     KelvinVoigtWall,
     MujocoSoftWall,
     compare_with_mujoco,

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from experiments import controllers_study as cs
+from experiments.studies import controllers as cs
 
 
 def test_quick_study_writes_rows_resumes_and_pages(tmp_path):

@@ -10,7 +10,7 @@ from controllers.exceptions import InvalidParameterError
 from envs import Scenario, get_task, make_model, simulate
 from envs.contact import CONES, FRICTION_CONTACT, REALISTIC_CONTACT
 from envs.model import CONTACT_PAIR
-from experiments import friction_study
+from experiments.studies import friction as friction_study
 
 #: The study's quick task: 5 s, B -> C 0.2 m in 2 s.
 SHORT = get_task("wide").scenario.replace(**friction_study.QUICK)

@@ -7,8 +7,8 @@ import pytest
 from controllers.exceptions import InvalidParameterError
 from envs import get_task, make_model, simulate
 from envs.contact import REALISTIC_CONTACT
-from experiments import friction_study
-from experiments.analytic_twin import normal_coupling, twin_simulate
+from experiments.studies import friction as friction_study
+from experiments.studies.analytic_twin import normal_coupling, twin_simulate
 
 SHORT = get_task("wide").scenario.replace(**friction_study.QUICK)
 GAINS = friction_study.wide_optimum()

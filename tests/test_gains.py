@@ -12,7 +12,7 @@ from controllers import (
     validate_gain_batch,
 )
 from envs import get_task
-from experiments.tuning import tune_gains
+from experiments.paper.tuning import tune_gains
 
 
 def test_valid_gains():

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from experiments import landscape
+from experiments.studies import landscape
 
 
 def test_axis_is_log_only_for_a_box_spanning_decades_from_above_zero():
@@ -42,6 +42,8 @@ def test_tiny_map_of_the_paper_task(tmp_path):
 @pytest.mark.parametrize("args", [["--task", "nope"], ["--resolution", "2", "--task", "wide"], []])
 def test_bad_flags_exit_2(args):
     out = subprocess.run(
-        [sys.executable, "-m", "experiments.landscape", *args], capture_output=True, text=True
+        [sys.executable, "-m", "experiments.studies.landscape", *args],
+        capture_output=True,
+        text=True,
     )
     assert out.returncode == 2 and "error" in out.stderr

@@ -108,7 +108,7 @@ def test_a_law_needs_exactly_one_implementation():
 @pytest.mark.slow
 def test_a_python_law_trains_through_train_rl(toy, tmp_path):
     """train_rl takes the law through the env's arguments: the agent's action is its vector."""
-    from experiments import train_rl
+    from experiments.rl import train as train_rl
 
     hp = tmp_path / "ppo.yml"
     hp.write_text(

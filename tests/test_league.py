@@ -7,14 +7,14 @@ import json
 import numpy as np
 import pytest
 
-import experiments.league as league
+import experiments.league.runner as league
 from controllers.exceptions import InvalidParameterError, UnknownNameError
 from controllers.paper import GAIN_BOUNDS
 from envs import Scenario, Task
-from experiments.league import Job, make_jobs, run_league
-from experiments.league_report import best_so_far, summarise, table, write_report
-from experiments.league_results import RESULTS_NAME, ResultsFile
-from experiments.optimizers import OPTIMIZERS
+from experiments.league.optimizers import OPTIMIZERS
+from experiments.league.report import best_so_far, summarise, table, write_report
+from experiments.league.results import RESULTS_NAME, ResultsFile
+from experiments.league.runner import Job, make_jobs, run_league
 from tests.fs_helpers import BAD_OUT_CASES, bad_out, install_packages, run_installed
 
 # A short episode (1.2 s instead of 12 s): the same physics and objective, ~10x cheaper.
@@ -313,7 +313,7 @@ _RUN_SHORT = """
 import sys, warnings
 sys.path.insert(0, sys.argv[2])
 from tests.test_league import TASKS, jobs
-from experiments import league
+from experiments.league import runner as league
 try:
     league.run_league(jobs(), sys.argv[1], tasks=TASKS, use_ray=False, progress=False)
 except getattr(league, "LeagueBusyError", ()) as err:
@@ -349,7 +349,7 @@ def test_a_second_league_refuses_while_the_first_holds_the_folder(tmp_path, caps
     import sys
 
     hold = (
-        "import sys; from experiments.league import league_lock\n"
+        "import sys; from experiments.league.runner import league_lock\n"
         "with league_lock(sys.argv[1]):\n    print('held', flush=True); sys.stdin.read()\n"
     )
     holder = subprocess.Popen(
@@ -394,7 +394,7 @@ def test_commit_is_recorded_only_from_the_projects_own_checkout(tmp_path):
     subprocess.run([*git, "add", "-A"], check=True)
     subprocess.run([*git, "commit", "-qm", "other project"], check=True)
     code = (
-        "import json; from experiments import league\n"
+        "import json; from experiments.league import runner as league\n"
         "r = league.run_job(league.Job('paper', 'random', 0, 1), league.get_task('paper'))\n"
         "print(json.dumps([league.__file__, r['versions']]))"
     )

@@ -8,7 +8,7 @@ import pytest
 
 from envs import Scenario, make_model
 from envs.model import sensor_slice
-from experiments.analytic_twin import eq6_torques  # the corrected Eq. 6 (module docstring)
+from experiments.studies.analytic_twin import eq6_torques  # the corrected Eq. 6 (module docstring)
 
 
 def _inverse(model, q, qd, qdd):

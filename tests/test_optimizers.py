@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from controllers.exceptions import InvalidParameterError, UnknownNameError
-from experiments.optimizers import OPTIMIZERS, Counter, run_optimizer
+from experiments.league.optimizers import OPTIMIZERS, Counter, run_optimizer
 
 BOUNDS = [(-5.0, 5.0), (-2.0, 3.0), (0.0, 10.0)]
 CENTRE = np.array([0.3, 1.0, 7.0])
@@ -124,7 +124,7 @@ def test_cmaes_starts_its_first_mean_at_x0() -> None:
 
 def test_counter_maps_non_finite_to_inf_and_cuts_a_batch() -> None:
     counter = Counter(lambda x: np.array([np.nan, 2.0, 1.0])[: len(x)], 1, 2, vectorized=True)
-    from experiments.optimizers import BudgetExhausted
+    from experiments.league.optimizers import BudgetExhausted
 
     with pytest.raises(BudgetExhausted):
         counter(np.zeros((3, 1)))

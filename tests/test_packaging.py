@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import assets
-from experiments import train_rl
+from experiments.rl import train as train_rl
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = tomllib.loads((ROOT / "pyproject.toml").read_text())

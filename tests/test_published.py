@@ -8,7 +8,7 @@ import pytest
 
 from controllers.paper import PAPER_INITIAL
 from envs import get_task, simulate
-from experiments.figures import FIGURES
+from experiments.paper.figures import FIGURES
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLISHED = ROOT / "docs" / "results"

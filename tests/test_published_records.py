@@ -11,7 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from experiments import contact_study, reading_study, rl_baselines, task_optimum
+from experiments.rl import baselines as rl_baselines
+from experiments.studies import contact as contact_study
+from experiments.studies import reading_study, task_optimum
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -114,7 +116,7 @@ def test_readme_reading_study_numbers_are_the_study_s_records():
 
 def test_league_on_the_laws_report_is_its_records():
     from experiments.io import read_jsonl
-    from experiments.league_report import table
+    from experiments.league.report import table
 
     folder = DOCS / "league_laws"
     records = [r for _, r in read_jsonl(folder / "results.jsonl")]
@@ -127,9 +129,9 @@ def test_league_on_the_laws_report_is_its_records():
 
 def test_league_page_states_the_realistic_numbers_of_its_record():
     """docs/league.md's table is its report's, and its realistic reading is the record's."""
-    from experiments import league
-    from experiments.league_report import summarise, table
-    from experiments.league_results import ResultsFile
+    from experiments.league import runner as league
+    from experiments.league.report import summarise, table
+    from experiments.league.results import ResultsFile
 
     folder = DOCS / "league"
     # a later line of a run replaces an earlier one (the stale runs were rerun), as the league reads

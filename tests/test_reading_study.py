@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-import experiments.reading_study as rs
+import experiments.studies.reading_study as rs
 from envs import Scenario, evaluate, simulate
 from envs.objective import integrand
 

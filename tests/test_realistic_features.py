@@ -4,7 +4,7 @@ import subprocess
 import sys
 
 from envs import get_task
-from experiments import realistic_features
+from experiments.studies import realistic_features
 
 
 def test_every_row_builds_a_scenario_with_one_change():
@@ -18,7 +18,7 @@ def test_every_row_builds_a_scenario_with_one_change():
 
 def test_bad_gains_flag_exits_2():
     out = subprocess.run(
-        [sys.executable, "-m", "experiments.realistic_features", "--gains", "1"],
+        [sys.executable, "-m", "experiments.studies.realistic_features", "--gains", "1"],
         capture_output=True,
         text=True,
     )

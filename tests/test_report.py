@@ -6,7 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from experiments import reading_study, report, reproduce_paper
+from experiments.paper import report
+from experiments.paper import reproduce as reproduce_paper
+from experiments.studies import reading_study
 
 ROOT = Path(__file__).resolve().parents[1]
 

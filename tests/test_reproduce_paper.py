@@ -10,8 +10,8 @@ import pytest
 
 from controllers import paper
 from envs import simulate
-from experiments import reproduce_paper
-from experiments.figures import FIGURES
+from experiments.paper import reproduce as reproduce_paper
+from experiments.paper.figures import FIGURES
 from tests.fs_helpers import BAD_OUT_CASES, bad_out, run_installed
 
 KEYS = (
@@ -237,12 +237,12 @@ def test_an_install_without_docs_says_the_reading_study_is_absent(quick, tmp_pat
     import copy
     import os
 
-    from experiments import report
+    from experiments.paper import report
     from tests.fs_helpers import install_packages
 
     site = install_packages(tmp_path / "site-packages")
     code = (
-        "import json; from experiments import reproduce_paper as r\n"
+        "import json; from experiments.paper import reproduce as r\n"
         "print(json.dumps([r.__file__, r.reading_study_summary()]))"
     )
     where, summary = json.loads(run_installed(code, site, tmp_path, dict(os.environ)))

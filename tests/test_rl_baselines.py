@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from experiments import rl_baselines as rb
+from experiments.rl import baselines as rb
 
 
 def test_flatness_says_no_while_the_last_fifth_improves_more_than_the_seed_spread():

@@ -118,7 +118,7 @@ def test_sb3_check_env_passes_on_the_single_env_with_float32_actions():
 
 
 def test_train_rl_num_envs_trains_checkpoints_and_resumes_on_the_native_vector_env(tmp_path):
-    from experiments import train_rl
+    from experiments.rl import train as train_rl
 
     hp = tmp_path / "ppo.yml"
     hp.write_text(

@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from envs import get_task, simulate
-from experiments import task_optimum
+from experiments.studies import task_optimum
 
 
 def test_check_optimum_numbers_are_the_rollouts():
@@ -32,6 +32,8 @@ def test_a_tiny_search_stays_in_the_box_and_writes_its_record(tmp_path):
 @pytest.mark.parametrize("args", [["--task", "nope"], ["--task", "wide", "--evals", "0"]])
 def test_bad_flags_exit_2(args):
     out = subprocess.run(
-        [sys.executable, "-m", "experiments.task_optimum", *args], capture_output=True, text=True
+        [sys.executable, "-m", "experiments.studies.task_optimum", *args],
+        capture_output=True,
+        text=True,
     )
     assert out.returncode == 2 and "error" in out.stderr

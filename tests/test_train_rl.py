@@ -13,8 +13,8 @@ pytest.importorskip("stable_baselines3")
 import envs
 from controllers.paper import PAPER_OPTIMUM
 from envs.impedance2r_env import ACTION_MODES, gains_to_action
-from experiments import train_rl
-from experiments.rl_eval import constant_policy, run_episodes, summary
+from experiments.rl import train as train_rl
+from experiments.rl.evaluation import constant_policy, run_episodes, summary
 from tests.fs_helpers import BAD_OUT_CASES, bad_out
 
 pytestmark = pytest.mark.slow  # SB3 and torch: training runs
@@ -227,7 +227,7 @@ def test_randomized_task_trains_on_its_train_split_and_is_scored_on_its_test_spl
 def test_fixed_gains_baseline_equals_evaluate_on_the_same_episode():
     """rl_baselines scores fixed gains in an offset env with zero offset: the same number
     ``envs.evaluate`` gives for that episode's wall and noise seed."""
-    from experiments.rl_baselines import fixed_gains_scores
+    from experiments.rl.baselines import fixed_gains_scores
 
     task = envs.get_task("realistic")
     (got,) = fixed_gains_scores("realistic", PAPER_OPTIMUM, 1).returns
@@ -436,7 +436,7 @@ def test_help_works_and_a_missing_extra_is_one_line_without_pyyaml(tmp_path):
     import sys
 
     hide = "import sys; sys.modules['yaml'] = None\n"  # as if the rl extra were not installed
-    run = "from experiments.train_rl import main; raise SystemExit(main(sys.argv[1:]))"
+    run = "from experiments.rl.train import main; raise SystemExit(main(sys.argv[1:]))"
     cmd = [sys.executable, "-c", hide + run]
     done = subprocess.run([*cmd, "--help"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and "--resume" in done.stdout, done.stderr

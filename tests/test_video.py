@@ -9,7 +9,7 @@ import pytest
 from controllers import PAPER_OPTIMUM
 from controllers.exceptions import InvalidParameterError
 from envs.video import frame_steps, record_episode
-from experiments import render_video
+from experiments.paper import video as render_video
 
 
 def decode(path) -> list[np.ndarray]:

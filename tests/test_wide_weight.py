@@ -3,7 +3,7 @@
 import subprocess
 import sys
 
-from experiments import wide_weight
+from experiments.studies import wide_weight
 
 
 def test_tiny_grid_table_has_a_row_per_weight(tmp_path, capsys):
@@ -16,7 +16,7 @@ def test_tiny_grid_table_has_a_row_per_weight(tmp_path, capsys):
 
 def test_bad_resolution_exits_2():
     out = subprocess.run(
-        [sys.executable, "-m", "experiments.wide_weight", "--resolution", "2"],
+        [sys.executable, "-m", "experiments.studies.wide_weight", "--resolution", "2"],
         capture_output=True,
         text=True,
     )

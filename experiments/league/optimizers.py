@@ -24,7 +24,7 @@ Each peer runs with its own defaults or its authors' recommended settings, not o
 * ``tpe``: optuna's ``TPESampler(seed=seed)`` with its defaults, one trial per evaluation;
 * ``random``: uniform random search.
 
-The heavy packages are imported inside their adapters, so ``import experiments.optimizers``
+The heavy packages are imported inside their adapters, so ``import experiments.league.optimizers``
 needs only numpy; ``pip install -e ".[league]"`` installs them all.
 """
 

@@ -47,8 +47,8 @@ from controllers.exceptions import Impedance2RError, InvalidParameterError, Unkn
 from envs import TASKS, Task, evaluate, get_task
 from envs.tasks import task_objective as tasks_objective
 from experiments.io import discard_output_dir, prepare_output_dir
-from experiments.league_results import RESULTS_NAME, ResultsFile
-from experiments.optimizers import OPTIMIZERS, SETTINGS, run_optimizer
+from experiments.league.optimizers import OPTIMIZERS, SETTINGS, run_optimizer
+from experiments.league.results import RESULTS_NAME, ResultsFile
 
 __all__ = [
     "DEFAULT_OPTIMIZERS",
@@ -153,7 +153,7 @@ def _version(package: str) -> str | None:
 
 
 #: The folder above the packages: the top of the project's checkout when run from one.
-_PROJECT_ROOT = Path(__file__).resolve().parents[1]
+_PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
 
 def _is_own_checkout(root: Path) -> bool:
@@ -524,7 +524,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"league: {err}", file=sys.stderr)
         return 1
     if not args.no_report:
-        from experiments.league_report import write_report
+        from experiments.league.report import write_report
 
         command = "python -m experiments.league " + " ".join(sys.argv[1:] if argv is None else argv)
         for path in write_report(records, args.out, tasks, optimizers, command=command):
@@ -535,6 +535,6 @@ def main(argv: list[str] | None = None) -> int:
 if __name__ == "__main__":
     # Run the imported module's main, not this __main__ copy: Ray pickles functions and
     # classes of __main__ by value, and workers could not resolve their globals.
-    from experiments.league import main as _main
+    from experiments.league.runner import main as _main
 
     sys.exit(_main())

@@ -9,8 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from controllers.paper import FORCE_BAND
-from experiments.figures import FIGURES
 from experiments.io import write_atomic
+from experiments.paper.figures import FIGURES
 
 #: A gain within this fraction of its range from a bound counts as "on the bound".
 EDGE = 0.05

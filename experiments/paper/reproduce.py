@@ -39,9 +39,10 @@ from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
 from envs import TASKS, Scenario, Task, Trajectory, get_task, integrand, simulate
 from envs.metrics import metric_settings
 from envs.scenario import PHASES
-from experiments import figures, reading_study, report
 from experiments.io import Checkpoint, prepare_output_dir, read_jsonl, write_json
-from experiments.tuning import tune_gains
+from experiments.paper import figures, report
+from experiments.paper.tuning import tune_gains
+from experiments.studies import reading_study
 
 #: The paper's Table 2 and Fig. 7 as results.json records them (from ``controllers.paper``).
 PAPER = {
@@ -55,7 +56,7 @@ QUICK = {"evals": 330, "ablation_evals": 42, "wide_evals": 102}
 #: The `wide` comparison: the budget at which the tasks' done-when check is stated.
 DEFAULT_WIDE_EVALS = 3000
 #: The published reading study the report cites (``python -m experiments.reading_study``).
-READING_STUDY = Path(__file__).resolve().parents[1] / "docs" / "reading_study" / "readings.jsonl"
+READING_STUDY = Path(__file__).resolve().parents[2] / "docs" / "reading_study" / "readings.jsonl"
 DEFAULT_ABLATION_EVALS = 106  # the initial population and 3 cycles
 
 

@@ -47,10 +47,10 @@ from controllers.gains import ImpedanceGains
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM
 from envs.impedance2r_env import ACTION_MODES
 from envs.tasks import task_objective
-from experiments import train_rl
 from experiments.io import write_atomic, write_json
-from experiments.rl_eval import EpisodeScores, constant_policy, run_episodes, summary
-from experiments.tuning import tune_gains
+from experiments.paper.tuning import tune_gains
+from experiments.rl import train as train_rl
+from experiments.rl.evaluation import EpisodeScores, constant_policy, run_episodes, summary
 
 EPISODE_STEPS = 1200
 """Env steps of one episode (12 s at 10 ms per env step): one full rollout of the scenario."""
@@ -255,7 +255,7 @@ def plan(args: argparse.Namespace) -> list[Job]:
     jobs = []
     for task in args.tasks:
         for episodes in bees_budgets(args):
-            argv = [py, "-m", "experiments.rl_baselines", "--bees-only", "--tasks", task,
+            argv = [py, "-m", "experiments.rl.baselines", "--bees-only", "--tasks", task,
                     "--bees-episodes", str(episodes), "--bees-walls", str(args.bees_walls),
                     "--out", str(args.out)]  # fmt: skip
             done = bees_file(task, episodes, args.bees_walls, args.out)

@@ -55,7 +55,7 @@ import numpy as np
 import envs
 from envs.impedance2r_env import ACTION_MODES, Impedance2REnv
 from experiments.io import discard_output_dir, prepare_output_dir, write_atomic, write_json
-from experiments.rl_eval import EpisodeScores, run_episodes, summary
+from experiments.rl.evaluation import EpisodeScores, run_episodes, summary
 
 ALGOS: tuple[str, ...] = ("sac", "ppo")
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"

@@ -37,10 +37,10 @@ from envs.contact import (
     REALISTIC_FRICTION_SOURCE,
 )
 from envs.metrics import SETTLE
-from experiments.analytic_twin import normal_coupling, twin_simulate
 from experiments.io import write_atomic, write_json
+from experiments.studies.analytic_twin import normal_coupling, twin_simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OPTIMUM = ROOT / "docs" / "tasks" / "optimum_wide.json"
 RECORD = ROOT / "docs" / "friction" / "friction_study.json"
 PAGE = ROOT / "docs" / "friction_study.md"

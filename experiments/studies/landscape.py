@@ -23,7 +23,7 @@ import numpy as np
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM
 from envs import TASKS, get_task
 from envs.tasks import Task, task_objective
-from experiments.task_optimum import check_optimum
+from experiments.studies.task_optimum import check_optimum
 
 #: An axis is logarithmic when its box spans this ratio or more; a box from 0 spans every
 #: ratio, so it gets 0 itself and a log grid from hi / FLOOR.

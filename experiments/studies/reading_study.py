@@ -49,7 +49,7 @@ from controllers.paper import (
 from envs import Scenario, evaluate, get_task
 from envs.objective import integrand
 from experiments.io import append_jsonl, read_jsonl, write_atomic
-from experiments.tuning import tune_gains
+from experiments.paper.tuning import tune_gains
 
 PAPER_RATIO = F_OBJ_OPTIMUM / F_OBJ_INITIAL
 T1_MODES: tuple[str, ...] = ("detected", "scheduled")
@@ -172,7 +172,7 @@ def joint_readings(quick: bool = False) -> list[Reading]:
 
 def twin_readings(quick: bool = False) -> list[Reading]:
     """Kelvin-Voigt walls of the analytic twin: K x damping ratio (with the arm's mass)."""
-    from experiments.analytic_twin import effective_mass, mujoco_equivalent_kc
+    from experiments.studies.analytic_twin import effective_mass, mujoco_equivalent_kc
 
     m = effective_mass(Scenario())
     stiff = (1e4, 1e6) if quick else (1e4, 1e5, 1e6, 1e7)
@@ -236,7 +236,7 @@ FIDELITY_TIMESTEPS: tuple[float, ...] = (1e-3, 2.5e-4)
 
 def fidelity_record(label: str, gains: tuple, dt: float) -> dict:
     """The twin-vs-``simulate`` gaps at one gain set and timestep (a JSON-ready dict)."""
-    from experiments.analytic_twin import compare_with_mujoco
+    from experiments.studies.analytic_twin import compare_with_mujoco
 
     t0 = time.perf_counter()
     out = compare_with_mujoco(gains, Scenario(timestep=dt, control_period=dt))
@@ -292,7 +292,7 @@ def mujoco_objective(reading: Reading, threads: int | None) -> Callable[[np.ndar
 def twin_values(reading: Reading, gains: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Sampled (1 ms grid) and exactly integrated f_obj of the twin for each row of gains."""
     from controllers.exceptions import SimulationDivergedError
-    from experiments.analytic_twin import KelvinVoigtWall, MujocoSoftWall, twin_simulate
+    from experiments.studies.analytic_twin import KelvinVoigtWall, MujocoSoftWall, twin_simulate
 
     scenario = reading.scenario()
     if reading.wall == "mujoco":
@@ -612,7 +612,7 @@ def _parse(name: str, key: str) -> float:
 
 def mapping_section(scenario: Scenario) -> list[str]:
     """MuJoCo's contact of ``scenario`` as a Kelvin-Voigt wall, with the numbers."""
-    from experiments.analytic_twin import mujoco_equivalent_kc
+    from experiments.studies.analytic_twin import mujoco_equivalent_kc
 
     kc = mujoco_equivalent_kc(scenario)
     (tc, zeta), dmax = scenario.solref, scenario.solimp[1]

@@ -25,7 +25,7 @@ from controllers.exceptions import Impedance2RError
 from envs import TASKS, evaluate, get_task, simulate
 from envs.tasks import REALISTIC_ARM, REALISTIC_SOURCES
 from experiments.io import write_json
-from experiments.tuning import tune_gains
+from experiments.paper.tuning import tune_gains
 
 
 def check_optimum(task_name: str, gains: np.ndarray, threads: int | None = None) -> dict:

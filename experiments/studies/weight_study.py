@@ -22,7 +22,7 @@ import numpy as np
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
 from envs import Scenario, get_task, simulate
 from experiments.io import write_atomic
-from experiments.tuning import tune_gains
+from experiments.paper.tuning import tune_gains
 
 
 def main(argv: list[str] | None = None) -> None:
