@@ -6,8 +6,8 @@ and budgets (``budget = factor * d`` evaluations), one ``cocoex`` observer folde
 finished holds ``done.json`` and is skipped on a rerun (a killed run loses only its
 unfinished cells). Two worker processes at most.
 
-Solvers: the adapters of ``experiments.optimizers`` (one call, ``run_optimizer``, shared with
-the league; each peer with its own defaults, see ``experiments.optimizers.SETTINGS``):
+Solvers: the adapters of ``experiments.league.optimizers`` (one call, ``run_optimizer``, shared with
+the league; each peer with its own defaults, see ``experiments.league.optimizers.SETTINGS``):
 ``bees`` (Table 1 colony, default budget-adaptive shrink/stlim), ``bees-pypi``
 (``bees-algorithm`` defaults), ``niapy-bees``, ``mealpy-bees`` (as shipped), ``cmaes`` (IPOP),
 ``de`` (scipy defaults, ``polish=False``), ``random``. ``--tune`` adds the ``BEES_VARIANTS``.
@@ -58,7 +58,7 @@ PUBLISHED_INSTANCES = frozenset((*range(1, 6), *range(81, 91)))
 FUNCTIONS = tuple(range(1, 25))
 
 
-#: The solvers of issue 11: the adapters of experiments.optimizers less ``tpe`` (a
+#: The solvers of issue 11: the adapters of experiments.league.optimizers less ``tpe`` (a
 #: hyperparameter sampler, not a BBOB peer).
 SOLVERS: tuple[str, ...] = tuple(name for name in OPTIMIZERS if name != "tpe")
 

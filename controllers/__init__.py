@@ -29,7 +29,7 @@ The implementations of the paper's law, and the tests that pin them to each othe
   (``tests/test_env.py``);
 - Python, step by step: ``ImpedanceController`` (``simulate(..., python_controller=True)``;
   the law's terms in ``tests/test_controller.py``);
-- analytic, the corrected Eq. 6 on ``solve_ivp``: ``experiments.analytic_twin``
+- analytic, the corrected Eq. 6 on ``solve_ivp``: ``experiments.studies.analytic_twin``
   (``tests/test_model.py`` checks MuJoCo's inverse dynamics against it,
   ``tests/test_analytic_twin.py`` the trajectories).
 """

@@ -1,9 +1,9 @@
 """MuJoCo's friction handling for the tip-wall contact: the settings and their sources.
 
-Measured in ``docs/friction_study.md`` (``python -m experiments.friction_study``): with MuJoCo's
+Measured in ``docs/friction_study.md`` (``python -m experiments.studies.friction``): with MuJoCo's
 defaults (pyramidal cone; friction rows sharing the normal row's ``solref``) a tip sliding up the
 wall at mu >= 0.002 loses contact for single steps, periodically, while the analytic twin with
-exact Coulomb friction (``experiments.analytic_twin``) slides cleanly. The cause is MuJoCo's
+exact Coulomb friction (``experiments.studies.analytic_twin``) slides cleanly. The cause is MuJoCo's
 convex contact model: its friction rows carry a reference damping B = 2 / (dmax timeconst)
 on the slip velocity, a sliding contact's cone condition couples the normal row to it, and the
 tip glides off the wall while the force stays at 50 N (measured: the losses fall with B, grow

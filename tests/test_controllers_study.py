@@ -1,4 +1,4 @@
-"""experiments.controllers_study: rows from real tuning, resume, the page from the record."""
+"""experiments.studies.controllers: rows from real tuning, resume, the page from the record."""
 
 import json
 
@@ -54,7 +54,7 @@ def test_the_published_page_is_its_record():
         (t, x): i for i, (t, x) in enumerate((t, x) for t in cs.TASK_NAMES for x in cs.STUDY_LAWS)
     }
     rows.sort(key=lambda r: order[(r["task"], r["law"])])
-    command = "python -m experiments.controllers_study --evals 3000"
+    command = "python -m experiments.studies.controllers --evals 3000"
     assert cs.page(rows, command) == (docs / "controllers.md").read_text()
 
 

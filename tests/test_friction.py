@@ -10,11 +10,11 @@ from controllers.exceptions import InvalidParameterError
 from envs import Scenario, get_task, make_model, simulate
 from envs.contact import CONES, FRICTION_CONTACT, REALISTIC_CONTACT
 from envs.model import CONTACT_PAIR
-from experiments.studies import friction as friction_study
+from experiments.studies import friction
 
 #: The study's quick task: 5 s, B -> C 0.2 m in 2 s.
-SHORT = get_task("wide").scenario.replace(**friction_study.QUICK)
-GAINS = friction_study.wide_optimum()
+SHORT = get_task("wide").scenario.replace(**friction.QUICK)
+GAINS = friction.wide_optimum()
 
 
 @pytest.mark.parametrize(
@@ -102,7 +102,7 @@ def test_friction_settings_change_a_wall_with_friction():
         "pyramidal": simulate(GAINS, s.replace(cone="pyramidal")),
         "clean": simulate(GAINS, s.replace(**REALISTIC_CONTACT)),
     }
-    lost = {k: friction_study.losses(tr.fn_raw, s)[0] for k, tr in runs.items()}
+    lost = {k: friction.losses(tr.fn_raw, s)[0] for k, tr in runs.items()}
     assert lost["default"] > 10 and lost["pyramidal"] > 10
     assert lost["clean"] == 0
     assert not np.array_equal(runs["default"].fn_raw, runs["pyramidal"].fn_raw)
@@ -117,7 +117,7 @@ def test_friction_settings_change_a_wall_with_friction():
 
 def test_study_quick_mode_writes_record_and_page(tmp_path):
     out, md = tmp_path / "rec.json", tmp_path / "page.md"
-    assert friction_study.main(["--quick", "--out", str(out), "--page", str(md)]) == 0
+    assert friction.main(["--quick", "--out", str(out), "--page", str(md)]) == 0
     rec = json.loads(out.read_text())
     assert rec["quick"] and rec["gains"] == list(GAINS)
     mc = {(r["changes"]["friction"], r["changes"]["cone"]): r for r in rec["mu_cone"]}
@@ -128,14 +128,14 @@ def test_study_quick_mode_writes_record_and_page(tmp_path):
     assert "Quick mode" in text and rec["command"] in text
     # the page is generated from the record alone
     md2 = tmp_path / "again.md"
-    friction_study.main(["--from-record", str(out), "--page", str(md2)])
+    friction.main(["--from-record", str(out), "--page", str(md2)])
     assert md2.read_text() == text
 
 
 def test_study_cli_rejects_bad_flags(capsys):
     with pytest.raises(SystemExit) as err:
-        friction_study.main(["--bogus"])
+        friction.main(["--bogus"])
     assert err.value.code == 2
     with pytest.raises(SystemExit) as err:
-        friction_study.main(["--from-record", "/nonexistent.json"])
+        friction.main(["--from-record", "/nonexistent.json"])
     assert err.value.code == 2

@@ -7,11 +7,11 @@ import pytest
 from controllers.exceptions import InvalidParameterError
 from envs import get_task, make_model, simulate
 from envs.contact import REALISTIC_CONTACT
-from experiments.studies import friction as friction_study
+from experiments.studies import friction
 from experiments.studies.analytic_twin import normal_coupling, twin_simulate
 
-SHORT = get_task("wide").scenario.replace(**friction_study.QUICK)
-GAINS = friction_study.wide_optimum()
+SHORT = get_task("wide").scenario.replace(**friction.QUICK)
+GAINS = friction.wide_optimum()
 #: Tolerances on B -> C between MuJoCo (1 ms semi-implicit Euler, the law held for a step) and
 #: the continuous twin. Frictionless they differ by 0.016 mm and 5e-4 N RMS (the O(dt) hold);
 #: with friction the remaining gap is MuJoCo's friction force below mu Fn at slip speeds under

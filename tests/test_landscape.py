@@ -1,4 +1,4 @@
-"""experiments.landscape: the grid axes, a tiny real map, its page; the CLI's flags."""
+"""experiments.studies.landscape: the grid axes, a tiny real map, its page; the CLI's flags."""
 
 import json
 import subprocess

@@ -86,7 +86,7 @@ def test_help_exits_0(capsys):
 
 
 def record(seed, **extra):
-    """The fields the league reads of a record (``league_results.check_record``)."""
+    """The fields the league reads of a record (``experiments.league.results.check_record``)."""
     return {"task": "short", "optimizer": "bees", "seed": seed, "evals": 9, "best_f": 1.0,
             "best_x": [1.0, 2.0, 0.0], **extra}  # fmt: skip
 

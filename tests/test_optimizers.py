@@ -1,4 +1,4 @@
-"""experiments.optimizers: one counter, exact budgets, determinism, name and input checks."""
+"""experiments.league.optimizers: one counter, exact budgets, determinism, name and input checks."""
 
 from __future__ import annotations
 

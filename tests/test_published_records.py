@@ -11,9 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from experiments.rl import baselines as rl_baselines
-from experiments.studies import contact as contact_study
-from experiments.studies import reading_study, task_optimum
+from experiments.rl import baselines
+from experiments.studies import contact, reading_study, task_optimum
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -33,18 +32,18 @@ def _words(text: str) -> str:
 
 
 def test_rl_table_is_its_record():
-    begin, end = rl_baselines._markers("main")
+    begin, end = baselines._markers("main")
     page = (DOCS / "rl.md").read_text()
     printed = page.split(begin, 1)[1].split(end, 1)[0].strip()
-    assert printed == rl_baselines.table_of_record(DOCS / "rl" / "results.json")
+    assert printed == baselines.table_of_record(DOCS / "rl" / "results.json")
 
 
 def test_rl_budgets_are_stated_in_episodes():
     """The verdict cites the budgets of the record: 400 Bees evaluations (episodes) per task
     against PPO's and SAC's episodes per seed."""
     r = json.loads((DOCS / "rl" / "results.json").read_text())
-    ppo = {v["timesteps"] // rl_baselines.EPISODE_STEPS for k, v in r["runs"].items() if "ppo" in k}
-    sac = {v["timesteps"] // rl_baselines.EPISODE_STEPS for k, v in r["runs"].items() if "sac" in k}
+    ppo = {v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items() if "ppo" in k}
+    sac = {v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items() if "sac" in k}
     bees = {e["evals"] for f in r["fixed"].values() for n, e in f.items() if n == "Bees"}
     assert (ppo, sac, bees) == ({8}, {3}, {400})
     text = _words((DOCS / "rl.md").read_text())
@@ -54,7 +53,7 @@ def test_rl_budgets_are_stated_in_episodes():
 
 def test_contact_study_page_is_its_record():
     record = json.loads((DOCS / "contact_study.json").read_text())
-    assert (DOCS / "contact_study.md").read_text() == contact_study.markdown(record)
+    assert (DOCS / "contact_study.md").read_text() == contact.markdown(record)
     # The record studies the published run's optimum.
     best = json.loads((DOCS / "results" / "results.json").read_text())["best"]
     assert list(record["gains"].values())[-1] == [best["k"], best["b"], best["i"]]

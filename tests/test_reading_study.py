@@ -143,7 +143,7 @@ def test_markdown_and_figure_from_records(tmp_path):
     )
     out = tmp_path / "rs"
     out.mkdir()
-    text = rs.markdown(records, out, "python -m experiments.reading_study", 1.0, 5)
+    text = rs.markdown(records, out, "python -m experiments.studies.reading_study", 1.0, 5)
     assert "## Conclusion (computed)" in text and "aliasing" in text
     assert "solref / solimp -> (K, C)" in text
     png = out / "ratio.png"

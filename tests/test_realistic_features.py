@@ -1,4 +1,4 @@
-"""experiments.realistic_features: every row is a valid real-arm scenario; the CLI's flags."""
+"""experiments.studies.realistic_features: every row is a valid real-arm scenario; its flags."""
 
 import subprocess
 import sys

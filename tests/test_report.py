@@ -119,7 +119,7 @@ def _readings(path, mujoco_ratios, twin_exact):
 def test_the_reading_study_is_cited_with_its_numbers(quick, tmp_path, ratios, word):
     """reading_study_summary reads a study's records; the report cites what it found."""
     study = reproduce_paper.reading_study_summary(_readings(tmp_path / "r.jsonl", ratios, 1.05))
-    assert study["command"] == "python -m experiments.reading_study"
+    assert study["command"] == "python -m experiments.studies.reading_study"
     assert study["readings"] == len(ratios)  # the twin and the torn line are not readings
     assert study["ratio_range"] == {
         "mujoco": [pytest.approx(min(ratios)), pytest.approx(max(ratios))],

@@ -254,4 +254,4 @@ def test_an_install_without_docs_says_the_reading_study_is_absent(quick, tmp_pat
     report.write(path, {**copy.deepcopy(results), "reading_study": summary})
     text = path.read_text()
     assert "docs/reading_study/readings.jsonl` is absent from this install" in text
-    assert "python -m experiments.reading_study" in text
+    assert "python -m experiments.studies.reading_study" in text

@@ -1,4 +1,4 @@
-"""experiments.rl_baselines: its plan of jobs, their runner, the flatness test and the budgets."""
+"""experiments.rl.baselines: its plan of jobs, their runner, the flatness test and the budgets."""
 
 from __future__ import annotations
 

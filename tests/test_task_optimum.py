@@ -1,4 +1,4 @@
-"""experiments.task_optimum: the done-when numbers of an optimum, a tiny search, its flags."""
+"""experiments.studies.task_optimum: an optimum's done-when numbers, a tiny search, its flags."""
 
 import json
 import subprocess

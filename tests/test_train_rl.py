@@ -1,4 +1,4 @@
-"""experiments.train_rl and experiments.rl_eval: SB3 on Impedance2R-v0 (needs the `rl` extra)."""
+"""experiments.rl.train and .evaluation: SB3 on Impedance2R-v0 (needs the `rl` extra)."""
 
 from __future__ import annotations
 
@@ -225,8 +225,8 @@ def test_randomized_task_trains_on_its_train_split_and_is_scored_on_its_test_spl
 
 
 def test_fixed_gains_baseline_equals_evaluate_on_the_same_episode():
-    """rl_baselines scores fixed gains in an offset env with zero offset: the same number
-    ``envs.evaluate`` gives for that episode's wall and noise seed."""
+    """experiments.rl.baselines scores fixed gains in an offset env with zero offset: the same
+    number ``envs.evaluate`` gives for that episode's wall and noise seed."""
     from experiments.rl.baselines import fixed_gains_scores
 
     task = envs.get_task("realistic")

@@ -1,4 +1,4 @@
-"""MP4 recording of an episode and the ``experiments.render_video`` command."""
+"""MP4 recording of an episode and the ``experiments.paper.video`` command."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from controllers import PAPER_OPTIMUM
 from controllers.exceptions import InvalidParameterError
 from envs.video import frame_steps, record_episode
-from experiments.paper import video as render_video
+from experiments.paper import video as paper_video
 
 
 def decode(path) -> list[np.ndarray]:
@@ -53,7 +53,7 @@ def test_record_rejects_gains_the_action_box_cannot_hold(tmp_path):
 
 def test_cli_writes_and_prints_the_path(tmp_path, capsys):
     out = tmp_path / "cli.mp4"
-    code = render_video.main(
+    code = paper_video.main(
         [
             "--gains",
             "25",
@@ -95,14 +95,14 @@ def test_cli_writes_and_prints_the_path(tmp_path, capsys):
 )
 def test_cli_rejects_bad_arguments(argv, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
-        render_video.main([*argv, "--out", str(tmp_path / "x.mp4")])
+        paper_video.main([*argv, "--out", str(tmp_path / "x.mp4")])
     assert exc.value.code == 2
     assert "error" in capsys.readouterr().err
 
 
 def test_cli_rejects_other_suffix(tmp_path):
     with pytest.raises(SystemExit) as exc:
-        render_video.main(["--out", str(tmp_path / "x.gif")])
+        paper_video.main(["--out", str(tmp_path / "x.gif")])
     assert exc.value.code == 2
 
 

@@ -1,4 +1,4 @@
-"""experiments.wide_weight: one batch scored at every weight; its flags."""
+"""experiments.studies.wide_weight: one batch scored at every weight; its flags."""
 
 import subprocess
 import sys

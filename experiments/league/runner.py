@@ -4,7 +4,7 @@
         --optimizers bees,bees-pypi,cmaes,de,tpe,random \\
         --seeds 5 --evals 1000 --out runs/league [--address RAY_ADDRESS | --no-ray]
 
-Each run minimises the task's f_obj over its gain box with ``experiments.optimizers`` (every
+Each run minimises the task's f_obj over its gain box with ``experiments.league.optimizers`` (every
 optimizer cold-started in the box: the peer Bees packages take no start point, so none gets the
 task's ``x0``), rollouts through ``envs.evaluate`` with ``threads=1``. With Ray, each run is a
 task with ``num_cpus=1`` (one run per core); ``--address`` joins a running cluster, otherwise a
@@ -12,7 +12,7 @@ local Ray instance starts on this machine's cores (``--workers``). ``--no-ray`` 
 function in this process, one run after another: a run depends only on (task, optimizer, seed,
 budget), so both give the same numbers (tests/test_league.py checks it).
 
-Results: ``OUT/results.jsonl``, one line per finished run (``experiments.league_results``:
+Results: ``OUT/results.jsonl``, one line per finished run (``experiments.league.results``:
 one atomic write per line). A rerun with the same OUT skips the runs already there (after
 checking that each one's best point still scores its best f_obj on this code: a run whose task
 changed since is repeated, and its new line supersedes the old), so a

@@ -18,8 +18,8 @@ EDGE = 0.05
 TRACKS = 0.005
 #: The studies the report cites for what a single run cannot measure: (file, command).
 STUDIES = {
-    "contact": ("docs/contact_study.md", "python -m experiments.contact_study"),
-    "weight": ("docs/weight_study.md", "python -m experiments.weight_study --evals 1002"),
+    "contact": ("docs/contact_study.md", "python -m experiments.studies.contact"),
+    "weight": ("docs/weight_study.md", "python -m experiments.studies.weight_study --evals 1002"),
 }
 PHASE_LABELS = {"approach": "impact, t1 to t_contact", "push": "force ramp at B", "slide": "B -> C"}
 

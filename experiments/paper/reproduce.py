@@ -55,7 +55,7 @@ PAPER = {
 QUICK = {"evals": 330, "ablation_evals": 42, "wide_evals": 102}
 #: The `wide` comparison: the budget at which the tasks' done-when check is stated.
 DEFAULT_WIDE_EVALS = 3000
-#: The published reading study the report cites (``python -m experiments.reading_study``).
+#: The published reading study the report cites (``python -m experiments.studies.reading_study``).
 READING_STUDY = Path(__file__).resolve().parents[2] / "docs" / "reading_study" / "readings.jsonl"
 DEFAULT_ABLATION_EVALS = 106  # the initial population and 3 cycles
 
@@ -351,7 +351,7 @@ def reading_study_summary(path: Path = READING_STUDY) -> dict | None:
         return {
             "absent": True,
             "file": "docs/reading_study/readings.jsonl",
-            "command": "python -m experiments.reading_study",
+            "command": "python -m experiments.studies.reading_study",
         }
     records = [obj for _, obj in read_jsonl(path) if isinstance(obj, dict) and "header" not in obj]
     s = reading_study.summary(records)
@@ -360,7 +360,7 @@ def reading_study_summary(path: Path = READING_STUDY) -> dict | None:
     ratios = {key: [s[key][0][0], s[key][-1][0]] for key in ("mujoco", "twin_exact") if s[key]}
     return {
         "file": "docs/reading_study.md",
-        "command": "python -m experiments.reading_study",
+        "command": "python -m experiments.studies.reading_study",
         "readings": s["n_mujoco"],
         "ratio_range": ratios,
         "paper_ratio": reading_study.PAPER_RATIO,

@@ -1,6 +1,6 @@
 """Render one Impedance2R episode to MP4, headless.
 
-    python -m experiments.render_video --gains 25.1 2.42 0.54 --out best.mp4
+    python -m experiments.paper.video --gains 25.1 2.42 0.54 --out best.mp4
         [--width 640] [--height 480] [--fps 30] [--action-mode gains|offset|torque]
         [--feedforward gravity|bias|computed_torque|desired] [--duration S] [--camera NAME]
         [--no-caption]
@@ -54,9 +54,9 @@ def _positive(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The command line of ``python -m experiments.render_video``."""
+    """The command line of ``python -m experiments.paper.video``."""
     p = argparse.ArgumentParser(
-        prog="python -m experiments.render_video",
+        prog="python -m experiments.paper.video",
         description="Render one Impedance2R episode to an MP4 (real time, headless).",
     )
     p.add_argument(

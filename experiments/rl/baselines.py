@@ -1,6 +1,6 @@
 """The published learning baselines: trains every run, tunes and scores fixed gains, writes docs/rl.
 
-    python -m experiments.rl_baselines --jobs 2     # the published set (defaults below)
+    python -m experiments.rl.baselines --jobs 2     # the published set (defaults below)
 
 Defaults: tasks paper, realistic and randomized; PPO (491 520 env steps = 409.6 episodes per
 seed, 16 envs of the native vector env) and SAC (120 000 env steps = 100 episodes, 8 envs) in
@@ -537,9 +537,9 @@ def publish(results: dict[str, Any], args: argparse.Namespace) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of ``python -m experiments.rl_baselines``."""
+    """The argparse parser of ``python -m experiments.rl.baselines``."""
     p = argparse.ArgumentParser(
-        prog="python -m experiments.rl_baselines",
+        prog="python -m experiments.rl.baselines",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -1,7 +1,7 @@
 """Training throughput (env steps/s) of SAC and PPO on Impedance2R-v0, SB3 and SBX side by side.
 
-    python -m experiments.rl_throughput [--libs sb3 sbx] [--sac-steps 1500] [--ppo-steps 4096]
-    python -m experiments.rl_throughput --scales     # reward and observation scales instead
+    python -m experiments.rl.throughput [--libs sb3 sbx] [--sac-steps 1500] [--ppo-steps 4096]
+    python -m experiments.rl.throughput --scales     # reward and observation scales instead
 
 Each library trains the same algorithm with the same settings (net [64, 64], SAC: batch 256,
 one gradient step per env step after 200 random steps; PPO: n_steps 1024, batch 64, 10 epochs)
@@ -60,7 +60,7 @@ def scales(tasks: tuple[str, ...] = ("paper", "realistic", "randomized")) -> Non
     """Prints per-step reward and observation spreads under uniform random actions.
 
     One episode per task and action mode with the training window (``"episode"``), seed 0:
-    the evidence for VecNormalize in ``experiments/hyperparams``.
+    the evidence for VecNormalize in ``experiments/rl/hyperparams``.
     """
     import numpy as np
 

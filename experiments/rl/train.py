@@ -4,7 +4,7 @@
         --timesteps 20000 --seed 0 --out results/rl/paper-gains-sac-0 [--resume]
 
 Needs the ``rl`` extra (``pip install -e ".[rl]"``). Hyperparameters come from
-``experiments/hyperparams/<algo>.yml`` (rl-baselines3-zoo layout); the entries ``default``,
+``experiments/rl/hyperparams/<algo>.yml`` (rl-baselines3-zoo layout); the entries ``default``,
 ``<action mode>`` and ``<task>-<action mode>`` are merged in that order. Besides the
 algorithm's own arguments an entry may set ``policy``, ``n_envs``, ``normalize`` (VecNormalize:
 ``true`` or a dict of its arguments) and ``env_kwargs`` (of the training and evaluation envs:
@@ -13,7 +13,7 @@ anything is written.
 
 Every ``--eval-freq`` env steps the deterministic policy plays ``--eval-episodes`` episodes on
 held-out reset seeds (for a randomized task, its test split) in an env with the paper's
-objective window, scored as -f_obj (``experiments.rl_eval``); the scores go to
+objective window, scored as -f_obj (``experiments.rl.evaluation``); the scores go to
 ``evaluations.npz``/``evaluations.csv``. Evaluations and checkpoints are taken at the
 boundaries of the algorithm's loop (after a PPO update, after a SAC step), the first at or after
 each multiple of ``--eval-freq``. A checkpoint (``checkpoint/``) holds everything the rest of the

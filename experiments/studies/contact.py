@@ -7,7 +7,7 @@ gains, the paper's optimum, (30, 5, 0) and (with ``--results``) the optimum of a
 reproduce_paper run, the force band of the last of these, and the best point of a coarse gain
 grid (does the optimum move?).
 
-    python -m experiments.contact_study [--results results/results.json] [--out FILE]
+    python -m experiments.studies.contact [--results results/results.json] [--out FILE]
 
 Writes the record ``FILE`` with ``.json`` (default ``docs/contact_study.json``), then the page
 from it (``markdown``), so every number on the page is the record's.
@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> None:
     named = named_gains(args.results)
     rows = run(named, args.threads)
     parts = decomposition({k: v for k, v in named.items() if "optimum" not in k or "our" in k})
-    cmd = "python -m experiments.contact_study" + (
+    cmd = "python -m experiments.studies.contact" + (
         f" --results {args.results}" if args.results else ""
     )
     record = {

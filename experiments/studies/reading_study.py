@@ -12,13 +12,13 @@ Bees run over the paper's box from (25, 3, 0). Readings:
 - the force target in Eq. 12: our quintic ramp, or a flat 50 N from t1 (Eq. 12 as printed);
 - the physics timestep and integrator; the units of Eq. 12 (position in m or mm);
 - jointly: geometry x contact time constant x t1 x force target (ratio only);
-- the analytic twin (``experiments.analytic_twin``) with a Kelvin-Voigt wall of stiffness K and
-  damping C, Eq. 12 sampled every 1 ms (as MuJoCo's) and integrated exactly.
+- the analytic twin (``experiments.studies.analytic_twin``) with a Kelvin-Voigt wall of
+  stiffness K and damping C, Eq. 12 sampled every 1 ms (as MuJoCo's) and integrated exactly.
 
 t1 and the force target are recomputed here from the recorded trajectories (``evaluate(...,
 records=N)``) with ``envs.objective.integrand``; nothing in ``envs`` is changed.
 
-    python -m experiments.reading_study [--out DIR] [--quick] [--bees-evals N] [--fresh]
+    python -m experiments.studies.reading_study [--out DIR] [--quick] [--bees-evals N] [--fresh]
 
 Each finished reading is one JSON line in ``DIR/readings.jsonl``; a rerun skips those already
 there (same settings), so a killed run resumes. The Markdown (``DIR/../reading_study.md`` by
@@ -781,8 +781,8 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
         lines += [
             "## Analytic twin: Kelvin-Voigt walls",
             "",
-            "`experiments.analytic_twin` with fn = max(0, K p + C p') while the tip penetrates "
-            "by p (the arm's own effective mass along the normal; damping ratio zeta = "
+            "`experiments.studies.analytic_twin` with fn = max(0, K p + C p') while the tip "
+            "penetrates by p (the arm's own effective mass along the normal; damping ratio zeta = "
             "C / (2 sqrt(K m))). `grid`: Eq. 12 on the sample grid (1 ms, or 0.1 ms where the "
             "name says so), as MuJoCo's samples are scored; `exact`: the same integral "
             "integrated along the continuous solution.",
@@ -870,7 +870,7 @@ def main(argv: list[str] | None = None) -> None:
         )
     except ValueError as exc:
         parser.error(str(exc))
-    command = "python -m experiments.reading_study" + (" --quick" if args.quick else "")
+    command = "python -m experiments.studies.reading_study" + (" --quick" if args.quick else "")
     if args.out != DEFAULT_OUT:
         command += f" --out {args.out}"
     text = markdown(records, args.out, command, time.perf_counter() - t0, bees_evals)

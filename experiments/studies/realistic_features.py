@@ -1,7 +1,7 @@
 """What each real-arm imperfection costs on its own, at fixed gains: the evidence behind
 ``envs.tasks.REALISTIC_ARM``.
 
-    python -m experiments.realistic_features [--gains 700 40 0] [--out FILE]
+    python -m experiments.studies.realistic_features [--gains 700 40 0] [--out FILE]
 
 Each row is the ``wide`` scenario with one imperfection switched on (or one candidate value of
 it), one ``simulate`` at seed 0: f_obj, the largest path error on the contact window, Fn's band
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     wide = get_task("wide").scenario
-    lines = ["Command: `python -m experiments.realistic_features`, seed 0.\n"]
+    lines = ["Command: `python -m experiments.studies.realistic_features`, seed 0.\n"]
     for law, params in LAWS_AT:
         lines += [
             f"\n`{law}` at {params}:\n",

@@ -1,7 +1,7 @@
 """The done-when check of a task: Bees from the paper's initial gains, then the optimum's numbers.
 
-    python -m experiments.task_optimum --task wide [--evals 3000] [--seed 0] [--out DIR]
-    python -m experiments.task_optimum --task realistic --recheck --out docs/tasks --page P
+    python -m experiments.studies.task_optimum --task wide [--evals 3000] [--seed 0] [--out DIR]
+    python -m experiments.studies.task_optimum --task realistic --recheck --out docs/tasks --page P
 
 Runs ``bees.minimize`` (Table 1's colony) over the task's box from ``Task.x0`` with at most
 ``--evals`` evaluations of the task's f_obj (``envs.tasks.task_objective``), then reports for
@@ -279,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.gains:
         out = check_optimum(args.task, np.array(args.gains), args.threads)
         out["command"] = (
-            f"python -m experiments.task_optimum --task {args.task} --gains "
+            f"python -m experiments.studies.task_optimum --task {args.task} --gains "
             + " ".join(f"{g:.10g}" for g in args.gains)
         )
         print(json.dumps(out, indent=2))
@@ -288,7 +288,9 @@ def main(argv: list[str] | None = None) -> int:
     result = tune_gains(task, args.evals, seed=args.seed, threads=args.threads)
     out = check_optimum(args.task, result.x, args.threads)
     out.update(evaluations=int(result.nfev), seconds=time.perf_counter() - start)
-    out["command"] = f"python -m experiments.task_optimum --task {args.task} --evals {args.evals}"
+    out["command"] = (
+        f"python -m experiments.studies.task_optimum --task {args.task} --evals {args.evals}"
+    )
     return _publish(out, args)
 
 

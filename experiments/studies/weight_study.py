@@ -7,7 +7,7 @@ position term weighted by w (``Scenario.position_weight``; w = 1e6 reads positio
 reports where the optimum lands, its force band and its path error, next to the paper's
 gains evaluated under the same weight.
 
-    python -m experiments.weight_study [--evals 1002] [--weights 1 1e2 1e4 1e6] [--out FILE]
+    python -m experiments.studies.weight_study [--evals 1002] [--weights 1 1e2 1e4 1e6] [--out FILE]
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
         print(lines[-1], flush=True)
     text = (
         "# Position weight study\n\n"
-        f"Reproduce with `python -m experiments.weight_study --evals {args.evals}` "
+        f"Reproduce with `python -m experiments.studies.weight_study --evals {args.evals}` "
         f"({time.perf_counter() - t0:.0f} s here): the Bees Algorithm (Table 1, seed "
         f"{args.seed}, {args.evals} evaluations, from (25, 3, 0)) on f_w = integral of "
         "w |x_d - x|^2 + (Fn - F_d)^2, `gravity` feedforward, default contact. w = 1 is the "

@@ -1,6 +1,6 @@
 """Evidence for the position weight of the ``wide`` task: where the optimum sits for each weight.
 
-    python -m experiments.wide_weight [--resolution 12] [--out FILE]
+    python -m experiments.studies.wide_weight [--resolution 12] [--out FILE]
 
 One batch of rollouts on the paper's scenario over a log grid k in [10, 3000] N/m,
 b in [1, 1000] N s/m (i = 0: the integral never helps on this scenario, docs/landscape.md),
@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = np.array(rows)
     lines = [
         f"Grid {args.resolution} x {args.resolution}, k in [10, 3000], b in [1, 1000], i = 0. "
-        "Command: `python -m experiments.wide_weight`\n",
+        "Command: `python -m experiments.studies.wide_weight`\n",
         "| weight [N^2/m^2] | optimum (k, b) | f_obj | on the grid's edge | largest path error "
         "| Fn on B->C from 7.5 s | best f_obj at k = 10 |",
         "|---|---|---|---|---|---|---|",
