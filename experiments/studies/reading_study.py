@@ -685,21 +685,22 @@ def conclusion(s: dict) -> str:
     return text
 
 
-def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_evals: int) -> str:
-    """The published note, generated from the records alone."""
-    s = summary(records)
-    ranked = influential_axes(records)
-    pair = (ranked[0][1], ranked[1][1])
-    fig = figure(records, out / "ratio.png", pair)
-    by_axis: dict[str, list[dict]] = {}
-    for r in records:
-        by_axis.setdefault(r["axis"], []).append(r)
-    mj_min = s["mujoco"][0] if s["mujoco"] else None
-    reached_mj = bool(mj_min and mj_min[0] <= PAPER_RATIO)
-    tw_s, tw_e = s["twin_sampled"], s["twin_exact"]
-    reached_ts = bool(tw_s and tw_s[0][0] <= PAPER_RATIO)
-    reached_te = bool(tw_e and tw_e[0][0] <= PAPER_RATIO)
-    lines = [
+_AXIS_TITLES = {
+    "baseline": "Our defaults",
+    "geometry": "Geometry of Fig. 3 (one field at a time)",
+    "contact": "MuJoCo contact",
+    "feedforward": "Feedforward (the state Eq. 6 is evaluated at)",
+    "t1 and force target": "t1 and the force target of Eq. 12",
+    "timestep and integrator": "Timestep and integrator",
+    "units": "Units of Eq. 12",
+}
+
+
+def _intro_section(
+    records: list[dict], out: Path, command: str, seconds: float, bees_evals: int
+) -> list[str]:
+    """The title, how to reproduce the page, and the paper's signature it is measured against."""
+    return [
         "# Reading study: can any reading of the paper reproduce its Table 2?",
         "",
         f"Reproduce with `{command}`. The per-reading wall times recorded add up to "
@@ -716,6 +717,17 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
         f"Own optimum: a Bees run (Table 1's colony, {bees_evals} evaluations, seed 0) over the "
         "paper's box from (25, 3, 0) under that reading.",
         "",
+    ]
+
+
+def _summary_section(s: dict) -> list[str]:
+    """The ratio ranges of ``summary`` and whether each family reaches the paper's ratio."""
+    mj_min = s["mujoco"][0] if s["mujoco"] else None
+    reached_mj = bool(mj_min and mj_min[0] <= PAPER_RATIO)
+    tw_s, tw_e = s["twin_sampled"], s["twin_exact"]
+    reached_ts = bool(tw_s and tw_s[0][0] <= PAPER_RATIO)
+    reached_te = bool(tw_e and tw_e[0][0] <= PAPER_RATIO)
+    return [
         "## Summary (computed)",
         "",
         f"- MuJoCo readings ({s['n_mujoco']}): ratio from {_range(s['mujoco'])}. "
@@ -730,11 +742,18 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
         f"({len(s['near_table2'])}): ratio from {_range(s['near_table2'])}.",
         f"- Own optimum / f(initial) over the Bees readings: {_range(s['own'])}.",
         "",
+    ]
+
+
+def _conclusion_section(s: dict, figure_link: str, ranked: list[tuple[float, str]]) -> list[str]:
+    """The verdict in words, then the ratio figure (``figure_link``) and its caption."""
+    pair = (ranked[0][1], ranked[1][1])
+    return [
         "## Conclusion (computed)",
         "",
         conclusion(s),
         "",
-        f"![ratio over {pair[0]} and {pair[1]}]({out.name}/{fig})",
+        f"![ratio over {pair[0]} and {pair[1]}]({figure_link})",
         "",
         "The figure's axes are the two joint-grid axes whose one-axis readings spread the ratio "
         "most (spread: "
@@ -744,95 +763,133 @@ def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_
         "target pulls every ratio to about 1, see below).",
         "",
     ]
-    titles = {
-        "baseline": "Our defaults",
-        "geometry": "Geometry of Fig. 3 (one field at a time)",
-        "contact": "MuJoCo contact",
-        "feedforward": "Feedforward (the state Eq. 6 is evaluated at)",
-        "t1 and force target": "t1 and the force target of Eq. 12",
-        "timestep and integrator": "Timestep and integrator",
-        "units": "Units of Eq. 12",
-    }
-    for axis, title in titles.items():
+
+
+def _one_axis_sections(by_axis: dict[str, list[dict]]) -> list[str]:
+    """One table per one-axis family of readings (``_AXIS_TITLES``), in that order."""
+    lines: list[str] = []
+    for axis, title in _AXIS_TITLES.items():
         if axis in by_axis:
             lines += [f"## {title}", "", *_table(by_axis[axis], True), ""]
+    return lines
+
+
+def _joint_section(joint_records: list[dict]) -> list[str]:
+    """The joint grid: its ten lowest ratios, then the ten lowest with the ramp target."""
+    joint = sorted(joint_records, key=lambda r: _ratio(r["f_initial"], r["f_optimum"]) or math.inf)
+    axes = "; ".join(
+        f"{k} in {{{', '.join(f'{v:g}' for v in vals)}}}" for k, vals in JOINT_AXES.items()
+    )
+    return [
+        "## Jointly: geometry x contact time constant x t1 x force target",
+        "",
+        f"{len(joint)} readings ({axes}; t1 detected or scheduled; target ramp or flat). "
+        "The ten lowest ratios:",
+        "",
+        *_table(joint[:10], False),
+        "",
+        "The ten lowest with the force target following the ramp (a flat 50 N target adds "
+        "the same large ramp error to both gain sets and pulls every ratio to 1):",
+        "",
+        *_table([r for r in joint if "target ramp" in r["name"]][:10], False),
+        "",
+    ]
+
+
+def _twin_section(twin_records: list[dict]) -> list[str]:
+    """The analytic twin's Kelvin-Voigt walls: Eq. 12 on the sample grid and exactly."""
+    return [
+        "## Analytic twin: Kelvin-Voigt walls",
+        "",
+        "`experiments.studies.analytic_twin` with fn = max(0, K p + C p') while the tip "
+        "penetrates by p (the arm's own effective mass along the normal; damping ratio zeta = "
+        "C / (2 sqrt(K m))). `grid`: Eq. 12 on the sample grid (1 ms, or 0.1 ms where the "
+        "name says so), as MuJoCo's samples are scored; `exact`: the same integral "
+        "integrated along the continuous solution.",
+        "",
+        *_twin_table(twin_records),
+        "",
+    ]
+
+
+def _twin_bees_section(bees_records: list[dict]) -> list[str]:
+    """The twin walls' own Bees optima, on the grid-sampled and the exact objective."""
+    lines = [
+        "### The twin walls' own optima",
+        "",
+        f"A Bees run ({TWIN_BEES_EVALS} evaluations, Table 1's colony, seed 0, from "
+        "(25, 3, 0)) on each objective: the grid-sampled Eq. 12 and the exact integral.",
+        "",
+        "| wall | objective | own optimum (k, b, i) | its f | its f / f(initial) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in bees_records:
+        for key, label, base in (
+            ("own", "grid", "f_initial"),
+            ("own_exact", "exact", "f_initial_exact"),
+        ):
+            if f"{key}_optimum" in r:
+                k, b, i = r[f"{key}_optimum"]
+                lines.append(
+                    f"| {r['name'].removeprefix('twin bees ')} | {label} | "
+                    f"({k:.3g}, {b:.3g}, {i:.3g}) | {_fmt(r[f'{key}_f'])} | "
+                    f"{_fmt(_ratio(r[base], r[f'{key}_f']), '.3f')} |"
+                )
+    lines.append("")
+    return lines
+
+
+def _fidelity_section(fidelity_records: list[dict]) -> list[str]:
+    """The twin with MuJoCo's soft wall against ``simulate``: f_obj, t1, tip and Fn gaps."""
+    lines = [
+        "## Fidelity: the twin with MuJoCo's soft wall against `simulate`",
+        "",
+        "`gravity` feedforward, our default scenario at two timesteps (the twin samples "
+        "its continuous solution on the same grid). Slide: from 0.5 s after the ramp ends.",
+        "",
+        "| gains | dt | f_obj MuJoCo | f_obj twin | gap | t1 MuJoCo / twin [s] "
+        "| max tip gap [mm] | max Fn gap [N] | max Fn gap on the slide [N] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in fidelity_records:
+        lines.append(
+            f"| ({', '.join(f'{g:.4g}' for g in r['gains'])}) | {r['timestep'] * 1e3:g} ms "
+            f"| {r['f_mujoco']:.4f} | {r['f_twin']:.4f} | {r['f_rel_gap'] * 100:.2f} % "
+            f"| {_fmt(r['t1_mujoco'], '.5g')} / {_fmt(r['t1_twin'], '.5g')} "
+            f"| {r['max_dx'] * 1e3:.3f} | {r['max_dfn']:.3f} | {r['max_dfn_slide']:.4f} |"
+        )
+    lines.append("")
+    return lines
+
+
+def markdown(records: list[dict], out: Path, command: str, seconds: float, bees_evals: int) -> str:
+    """The published note, generated from the records alone (and ``out/ratio.png`` drawn).
+
+    Each section is written by its own helper; the page joins them in this order: intro,
+    summary, conclusion and figure, the one-axis tables, the joint grid, the analytic twin,
+    MuJoCo's contact as a wall (``mapping_section``), the twin's own optima, fidelity.
+    """
+    s = summary(records)
+    ranked = influential_axes(records)
+    fig = figure(records, out / "ratio.png", (ranked[0][1], ranked[1][1]))
+    by_axis: dict[str, list[dict]] = {}
+    for r in records:
+        by_axis.setdefault(r["axis"], []).append(r)
+    lines = [
+        *_intro_section(records, out, command, seconds, bees_evals),
+        *_summary_section(s),
+        *_conclusion_section(s, f"{out.name}/{fig}", ranked),
+        *_one_axis_sections(by_axis),
+    ]
     if "joint" in by_axis:
-        joint = sorted(
-            by_axis["joint"], key=lambda r: _ratio(r["f_initial"], r["f_optimum"]) or math.inf
-        )
-        axes = "; ".join(
-            f"{k} in {{{', '.join(f'{v:g}' for v in vals)}}}" for k, vals in JOINT_AXES.items()
-        )
-        lines += [
-            "## Jointly: geometry x contact time constant x t1 x force target",
-            "",
-            f"{len(joint)} readings ({axes}; t1 detected or scheduled; target ramp or flat). "
-            "The ten lowest ratios:",
-            "",
-            *_table(joint[:10], False),
-            "",
-            "The ten lowest with the force target following the ramp (a flat 50 N target adds "
-            "the same large ramp error to both gain sets and pulls every ratio to 1):",
-            "",
-            *_table([r for r in joint if "target ramp" in r["name"]][:10], False),
-            "",
-        ]
+        lines += _joint_section(by_axis["joint"])
     if "twin" in by_axis:
-        lines += [
-            "## Analytic twin: Kelvin-Voigt walls",
-            "",
-            "`experiments.studies.analytic_twin` with fn = max(0, K p + C p') while the tip "
-            "penetrates by p (the arm's own effective mass along the normal; damping ratio zeta = "
-            "C / (2 sqrt(K m))). `grid`: Eq. 12 on the sample grid (1 ms, or 0.1 ms where the "
-            "name says so), as MuJoCo's samples are scored; `exact`: the same integral "
-            "integrated along the continuous solution.",
-            "",
-            *_twin_table(by_axis["twin"]),
-            "",
-        ]
+        lines += _twin_section(by_axis["twin"])
     lines += mapping_section(Scenario())
     if "twin bees" in by_axis:
-        lines += [
-            "### The twin walls' own optima",
-            "",
-            f"A Bees run ({TWIN_BEES_EVALS} evaluations, Table 1's colony, seed 0, from "
-            "(25, 3, 0)) on each objective: the grid-sampled Eq. 12 and the exact integral.",
-            "",
-            "| wall | objective | own optimum (k, b, i) | its f | its f / f(initial) |",
-            "|---|---|---|---|---|",
-        ]
-        for r in by_axis["twin bees"]:
-            for key, label, base in (
-                ("own", "grid", "f_initial"),
-                ("own_exact", "exact", "f_initial_exact"),
-            ):
-                if f"{key}_optimum" in r:
-                    k, b, i = r[f"{key}_optimum"]
-                    lines.append(
-                        f"| {r['name'].removeprefix('twin bees ')} | {label} | "
-                        f"({k:.3g}, {b:.3g}, {i:.3g}) | {_fmt(r[f'{key}_f'])} | "
-                        f"{_fmt(_ratio(r[base], r[f'{key}_f']), '.3f')} |"
-                    )
-        lines.append("")
+        lines += _twin_bees_section(by_axis["twin bees"])
     if "fidelity" in by_axis:
-        lines += [
-            "## Fidelity: the twin with MuJoCo's soft wall against `simulate`",
-            "",
-            "`gravity` feedforward, our default scenario at two timesteps (the twin samples "
-            "its continuous solution on the same grid). Slide: from 0.5 s after the ramp ends.",
-            "",
-            "| gains | dt | f_obj MuJoCo | f_obj twin | gap | t1 MuJoCo / twin [s] "
-            "| max tip gap [mm] | max Fn gap [N] | max Fn gap on the slide [N] |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for r in by_axis["fidelity"]:
-            lines.append(
-                f"| ({', '.join(f'{g:.4g}' for g in r['gains'])}) | {r['timestep'] * 1e3:g} ms "
-                f"| {r['f_mujoco']:.4f} | {r['f_twin']:.4f} | {r['f_rel_gap'] * 100:.2f} % "
-                f"| {_fmt(r['t1_mujoco'], '.5g')} / {_fmt(r['t1_twin'], '.5g')} "
-                f"| {r['max_dx'] * 1e3:.3f} | {r['max_dfn']:.3f} | {r['max_dfn_slide']:.4f} |"
-            )
-        lines.append("")
+        lines += _fidelity_section(by_axis["fidelity"])
     return "\n".join(lines)
 
 
