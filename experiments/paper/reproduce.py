@@ -16,6 +16,10 @@
 
 Ctrl-C (or --stop-after) writes partial results and a report marked partial; --resume goes
 on from the checkpoint and ends with exactly the result of an uninterrupted run.
+
+``main`` parses the flags (``build_parser``, validated by ``parse_args``), runs the study
+(``run``), builds results.json from what it measured (``build_results``) and writes it with the
+report (``write_results``).
 """
 
 from __future__ import annotations
@@ -93,8 +97,9 @@ class Settings:
         return dataclasses.replace(get_task(self.task), feedforward=self.feedforward)
 
 
-def parse_args(argv: list[str] | None) -> Settings:
-    """Parses and validates the flags; exits with a message naming the bad one."""
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``python -m experiments.reproduce_paper`` (``--help``; a bad flag
+    exits with status 2); ``parse_args`` validates what it parses."""
     p = argparse.ArgumentParser(
         prog="python -m experiments.reproduce_paper",
         description="Reproduce the paper's Bees-Algorithm tuning of the impedance controller "
@@ -157,6 +162,12 @@ def parse_args(argv: list[str] | None) -> Settings:
         metavar="CYCLES",
         help="checkpoint and stop after this many cycles (go on later with --resume)",
     )
+    return p
+
+
+def parse_args(argv: list[str] | None) -> Settings:
+    """Parses and validates the flags; exits (status 2) with a message naming the bad one."""
+    p = build_parser()
     a = p.parse_args(argv)
 
     def budget(value: int | None, key: str, default: int) -> int:
@@ -381,25 +392,44 @@ def _band(tr) -> list[float] | None:
     return None if tr.diverged else list(tr.force_band())
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Runs the study; returns the exit status (0 done, 130 interrupted or stopped)."""
-    settings = parse_args(argv)
-    t_start = time.perf_counter()
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """What one run measured, complete or cut short: everything results.json is built from."""
+
+    task: Task
+    partial: bool
+    initial: Trajectory
+    best: Trajectory
+    paper_optimum: Trajectory
+    best_x: np.ndarray
+    best_f: float
+    history: np.ndarray
+    nfev: int
+    nit: int
+    reference_check: float
+    ablation: list[dict]
+    wide: dict | None
+    figures: dict[str, Path]
+    video: Path | None
+
+
+def run(settings: Settings) -> Outcome | None:
+    """The study: the baseline, the search (or its resumption), the best gains and the paper's
+    optimum rolled out again, then (unless cut short) the ablation and the ``wide`` optimum,
+    the figures and the video. None when interrupted before the first cycle finished."""
     settings.out.mkdir(parents=True, exist_ok=True)
     task = settings.make_task()
-    scenario, mode = task.scenario, task.feedforward
-
     initial = _rollout(task, task.x0)
     print(
-        f"task {task.name}, baseline {task.x0.as_array().tolist()}, {mode} feedforward: "
-        f"f_obj = {initial.f_obj:.6g}",
+        f"task {task.name}, baseline {task.x0.as_array().tolist()}, {task.feedforward} "
+        f"feedforward: f_obj = {initial.f_obj:.6g}",
         flush=True,
     )
     res, state, partial = optimise(settings, task)
     if partial:
         if state is None:
             print("interrupted before the first cycle finished; nothing to report", flush=True)
-            return 130
+            return None
         best_x, best_f = np.asarray(state["best_x"], float), float(state["best_f"])
         history = np.array([[e, math.inf if f is None else f] for e, f in state["history"]])
         nfev, nit = int(state["nfev"]), int(state["nit"])
@@ -422,20 +452,43 @@ def main(argv: list[str] | None = None) -> int:
     )
     video = None
     if settings.video and not partial:
-        video = _render(settings, scenario, best_x)
+        video = _render(settings, task.scenario, best_x)
+    return Outcome(
+        task=task,
+        partial=partial,
+        initial=initial,
+        best=best,
+        paper_optimum=paper_opt,
+        best_x=best_x,
+        best_f=best_f,
+        history=history,
+        nfev=nfev,
+        nit=nit,
+        reference_check=check,
+        ablation=rows,
+        wide=wide,
+        figures=figs,
+        video=video,
+    )
 
-    results = {
-        "partial": partial,
+
+def build_results(settings: Settings, o: Outcome, started: float) -> dict:
+    """The content of results.json from a run's settings and outcome; ``started`` is the
+    ``time.perf_counter()`` of the run's start (its wall time is measured up to here)."""
+    task, initial, best = o.task, o.initial, o.best
+    scenario = task.scenario
+    return {
+        "partial": o.partial,
         "task": task.name,
         "initial": _gains_dict(task.x0.as_array(), initial.f_obj),
-        "best": _gains_dict(best_x, best_f),
-        "reduction": _num(1.0 - best_f / initial.f_obj),
-        "evaluations": nfev,
+        "best": _gains_dict(o.best_x, o.best_f),
+        "reduction": _num(1.0 - o.best_f / initial.f_obj),
+        "evaluations": o.nfev,
         "budget": settings.evals,
-        "cycles": nit,
+        "cycles": o.nit,
         "seed": settings.seed,
-        "feedforward": mode,
-        "history": [[int(e), float(f)] for e, f in history],
+        "feedforward": task.feedforward,
+        "history": [[int(e), float(f)] for e, f in o.history],
         "force_band_N": list(best.force_band()),
         "force_band_settle_s": 0.5,
         "max_position_error_m": best.max_position_error(),
@@ -443,12 +496,14 @@ def main(argv: list[str] | None = None) -> int:
         "error_by_phase": {"initial": _error_by_phase(initial), "best": _error_by_phase(best)},
         "contact_time_s": best.t1,
         "reference_check": {
-            "batched_f_obj": best_f,
+            "batched_f_obj": o.best_f,
             "reference_f_obj": _num(best.f_obj),
-            "relative_difference": check,
+            "relative_difference": o.reference_check,
         },
-        "paper_optimum_in_our_scenario": _gains_dict(PAPER_OPTIMUM.as_array(), paper_opt.f_obj)
-        | {"force_band_N": _band(paper_opt)},
+        "paper_optimum_in_our_scenario": _gains_dict(
+            PAPER_OPTIMUM.as_array(), o.paper_optimum.f_obj
+        )
+        | {"force_band_N": _band(o.paper_optimum)},
         "objective_terms": {
             name: dict(zip(("position_m2s", "force_N2s"), tr.objective_terms(), strict=True))
             for name, tr in (("initial", initial), ("best", best))
@@ -460,10 +515,10 @@ def main(argv: list[str] | None = None) -> int:
             for name, tr in (("initial", initial), ("best", best))
         }
         | {"settings": metric_settings()},
-        "ablation": rows,
-        "wide": wide,
+        "ablation": o.ablation,
+        "wide": o.wide,
         "reading_study": reading_study_summary(),
-        "wall_time_s": time.perf_counter() - t_start,
+        "wall_time_s": time.perf_counter() - started,
         "scenario": scenario.to_dict(),
         "settings": {
             "evals": settings.evals,
@@ -486,20 +541,35 @@ def main(argv: list[str] | None = None) -> int:
             "python": platform.python_version(),
         },
         "paper": PAPER,
-        "figures": {k: p.name for k, p in figs.items()},
-        "video": video.name if video else None,
+        "figures": {k: p.name for k, p in o.figures.items()},
+        "video": o.video.name if o.video else None,
     }
+
+
+def write_results(settings: Settings, o: Outcome, results: dict) -> None:
+    """Writes ``DIR/results.json`` and ``DIR/report.md`` and says so, with the run's numbers."""
     write_json(settings.out / "results.json", results)
     report.write(settings.out / "report.md", results)
-    status = "PARTIAL (interrupted)" if partial else "done"
+    status = "PARTIAL (interrupted)" if o.partial else "done"
+    f0 = o.initial.f_obj
     print(
-        f"{status}: f_obj {initial.f_obj:.4f} -> {best_f:.4f} "
-        f"({(1 - best_f / initial.f_obj) * 100:.1f} %), {nfev} evaluations, "
+        f"{status}: f_obj {f0:.4f} -> {o.best_f:.4f} "
+        f"({(1 - o.best_f / f0) * 100:.1f} %), {o.nfev} evaluations, "
         f"{results['wall_time_s']:.0f} s; wrote {settings.out / 'results.json'}, "
         f"{settings.out / 'report.md'}",
         flush=True,
     )
-    return 130 if partial else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the study; returns the exit status (0 done, 130 interrupted or stopped)."""
+    settings = parse_args(argv)
+    started = time.perf_counter()
+    outcome = run(settings)
+    if outcome is None:
+        return 130
+    write_results(settings, outcome, build_results(settings, outcome, started))
+    return 130 if outcome.partial else 0
 
 
 def _render(settings: Settings, scenario: Scenario, gains: np.ndarray) -> Path | None:
