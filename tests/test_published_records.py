@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from experiments import contact_study, reading_study, rl_baselines, task_optimum
+from experiments.rl import baselines
+from experiments.studies import contact, reading_study, task_optimum
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -31,18 +32,18 @@ def _words(text: str) -> str:
 
 
 def test_rl_table_is_its_record():
-    begin, end = rl_baselines._markers("main")
+    begin, end = baselines._markers("main")
     page = (DOCS / "rl.md").read_text()
     printed = page.split(begin, 1)[1].split(end, 1)[0].strip()
-    assert printed == rl_baselines.table_of_record(DOCS / "rl" / "results.json")
+    assert printed == baselines.table_of_record(DOCS / "rl" / "results.json")
 
 
 def test_rl_budgets_are_stated_in_episodes():
     """The verdict cites the budgets of the record: 400 Bees evaluations (episodes) per task
     against PPO's and SAC's episodes per seed."""
     r = json.loads((DOCS / "rl" / "results.json").read_text())
-    ppo = {v["timesteps"] // rl_baselines.EPISODE_STEPS for k, v in r["runs"].items() if "ppo" in k}
-    sac = {v["timesteps"] // rl_baselines.EPISODE_STEPS for k, v in r["runs"].items() if "sac" in k}
+    ppo = {v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items() if "ppo" in k}
+    sac = {v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items() if "sac" in k}
     bees = {e["evals"] for f in r["fixed"].values() for n, e in f.items() if n == "Bees"}
     assert (ppo, sac, bees) == ({8}, {3}, {400})
     text = _words((DOCS / "rl.md").read_text())
@@ -52,7 +53,7 @@ def test_rl_budgets_are_stated_in_episodes():
 
 def test_contact_study_page_is_its_record():
     record = json.loads((DOCS / "contact_study.json").read_text())
-    assert (DOCS / "contact_study.md").read_text() == contact_study.markdown(record)
+    assert (DOCS / "contact_study.md").read_text() == contact.markdown(record)
     # The record studies the published run's optimum.
     best = json.loads((DOCS / "results" / "results.json").read_text())["best"]
     assert list(record["gains"].values())[-1] == [best["k"], best["b"], best["i"]]
@@ -114,7 +115,7 @@ def test_readme_reading_study_numbers_are_the_study_s_records():
 
 def test_league_on_the_laws_report_is_its_records():
     from experiments.io import read_jsonl
-    from experiments.league_report import table
+    from experiments.league.report import table
 
     folder = DOCS / "league_laws"
     records = [r for _, r in read_jsonl(folder / "results.jsonl")]
@@ -127,9 +128,9 @@ def test_league_on_the_laws_report_is_its_records():
 
 def test_league_page_states_the_realistic_numbers_of_its_record():
     """docs/league.md's table is its report's, and its realistic reading is the record's."""
-    from experiments import league
-    from experiments.league_report import summarise, table
-    from experiments.league_results import ResultsFile
+    from experiments.league import runner as league
+    from experiments.league.report import summarise, table
+    from experiments.league.results import ResultsFile
 
     folder = DOCS / "league"
     # a later line of a run replaces an earlier one (the stale runs were rerun), as the league reads

@@ -1,6 +1,6 @@
 """The published learning baselines: trains every run, tunes and scores fixed gains, writes docs/rl.
 
-    python -m experiments.rl_baselines --jobs 2     # the published set (defaults below)
+    python -m experiments.rl.baselines --jobs 2     # the published set (defaults below)
 
 Defaults: tasks paper, realistic and randomized; PPO (737 280 env steps = 614.4 episodes per
 seed, 16 envs of the native vector env) and SAC (150 000 env steps = 125 episodes, 8 envs) in
@@ -49,10 +49,10 @@ from controllers.gains import ImpedanceGains
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM
 from envs.impedance2r_env import ACTION_MODES
 from envs.tasks import task_objective
-from experiments import train_rl
 from experiments.io import write_atomic, write_json
-from experiments.rl_eval import EpisodeScores, constant_policy, run_episodes, summary
-from experiments.tuning import tune_gains
+from experiments.paper.tuning import tune_gains
+from experiments.rl import train as train_rl
+from experiments.rl.evaluation import EpisodeScores, constant_policy, run_episodes, summary
 
 EPISODE_STEPS = 1200
 """Env steps of one episode (12 s at 10 ms per env step): one full rollout of the scenario."""
@@ -261,7 +261,7 @@ def plan(args: argparse.Namespace) -> list[Job]:
     jobs = []
     for task in args.tasks:
         for episodes in bees_budgets(args):
-            argv = [py, "-m", "experiments.rl_baselines", "--bees-only", "--tasks", task,
+            argv = [py, "-m", "experiments.rl.baselines", "--bees-only", "--tasks", task,
                     "--bees-episodes", str(episodes), "--bees-walls", str(args.bees_walls),
                     "--out", str(args.out)]  # fmt: skip
             done = bees_file(task, episodes, args.bees_walls, args.out)
@@ -543,9 +543,9 @@ def publish(results: dict[str, Any], args: argparse.Namespace) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of ``python -m experiments.rl_baselines``."""
+    """The argparse parser of ``python -m experiments.rl.baselines``."""
     p = argparse.ArgumentParser(
-        prog="python -m experiments.rl_baselines",
+        prog="python -m experiments.rl.baselines",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -4,7 +4,7 @@
         --optimizers bees,bees-pypi,cmaes,de,tpe,random \\
         --seeds 5 --evals 1000 --out runs/league [--address RAY_ADDRESS | --no-ray]
 
-Each run minimises the task's f_obj over its gain box with ``experiments.optimizers`` (every
+Each run minimises the task's f_obj over its gain box with ``experiments.league.optimizers`` (every
 optimizer cold-started in the box: the peer Bees packages take no start point, so none gets the
 task's ``x0``), rollouts through ``envs.evaluate`` with ``threads=1``. With Ray, each run is a
 task with ``num_cpus=1`` (one run per core); ``--address`` joins a running cluster, otherwise a
@@ -12,7 +12,7 @@ local Ray instance starts on this machine's cores (``--workers``). ``--no-ray`` 
 function in this process, one run after another: a run depends only on (task, optimizer, seed,
 budget), so both give the same numbers (tests/test_league.py checks it).
 
-Results: ``OUT/results.jsonl``, one line per finished run (``experiments.league_results``:
+Results: ``OUT/results.jsonl``, one line per finished run (``experiments.league.results``:
 one atomic write per line). A rerun with the same OUT skips the runs already there (after
 checking that each one's best point still scores its best f_obj on this code: a run whose task
 changed since is repeated, and its new line supersedes the old), so a
@@ -47,8 +47,8 @@ from controllers.exceptions import Impedance2RError, InvalidParameterError, Unkn
 from envs import TASKS, Task, evaluate, get_task
 from envs.tasks import task_objective as tasks_objective
 from experiments.io import discard_output_dir, prepare_output_dir
-from experiments.league_results import RESULTS_NAME, ResultsFile
-from experiments.optimizers import OPTIMIZERS, SETTINGS, run_optimizer
+from experiments.league.optimizers import OPTIMIZERS, SETTINGS, run_optimizer
+from experiments.league.results import RESULTS_NAME, ResultsFile
 
 __all__ = [
     "DEFAULT_OPTIMIZERS",
@@ -153,7 +153,7 @@ def _version(package: str) -> str | None:
 
 
 #: The folder above the packages: the top of the project's checkout when run from one.
-_PROJECT_ROOT = Path(__file__).resolve().parents[1]
+_PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
 
 def _is_own_checkout(root: Path) -> bool:
@@ -524,7 +524,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"league: {err}", file=sys.stderr)
         return 1
     if not args.no_report:
-        from experiments.league_report import write_report
+        from experiments.league.report import write_report
 
         command = "python -m experiments.league " + " ".join(sys.argv[1:] if argv is None else argv)
         for path in write_report(records, args.out, tasks, optimizers, command=command):
@@ -535,6 +535,6 @@ def main(argv: list[str] | None = None) -> int:
 if __name__ == "__main__":
     # Run the imported module's main, not this __main__ copy: Ray pickles functions and
     # classes of __main__ by value, and workers could not resolve their globals.
-    from experiments.league import main as _main
+    from experiments.league.runner import main as _main
 
     sys.exit(_main())

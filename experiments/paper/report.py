@@ -9,8 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from controllers.paper import FORCE_BAND
-from experiments.figures import FIGURES
 from experiments.io import write_atomic
+from experiments.paper.figures import FIGURES
 
 #: A gain within this fraction of its range from a bound counts as "on the bound".
 EDGE = 0.05
@@ -18,8 +18,8 @@ EDGE = 0.05
 TRACKS = 0.005
 #: The studies the report cites for what a single run cannot measure: (file, command).
 STUDIES = {
-    "contact": ("docs/contact_study.md", "python -m experiments.contact_study"),
-    "weight": ("docs/weight_study.md", "python -m experiments.weight_study --evals 1002"),
+    "contact": ("docs/contact_study.md", "python -m experiments.studies.contact"),
+    "weight": ("docs/weight_study.md", "python -m experiments.studies.weight_study --evals 1002"),
 }
 PHASE_LABELS = {"approach": "impact, t1 to t_contact", "push": "force ramp at B", "slide": "B -> C"}
 
