@@ -83,3 +83,28 @@ def test_bees_only_needs_no_rl_extra_and_a_stray_budget_flag_is_a_usage_error(ca
     with pytest.raises(SystemExit) as exc:
         rb.main(["--bees-episodes", "10"])
     assert exc.value.code == 2 and "--bees-only" in capsys.readouterr().err
+
+
+def test_rows_that_have_not_flattened_train_on_to_twice_their_budget(tmp_path, monkeypatch):
+    args = rb.build_parser().parse_args(
+        ["--tasks", "paper", "--modes", "gains", "--out", str(tmp_path), "--extend", "2"]
+    )
+    planned = []
+    monkeypatch.setattr(rb, "run_jobs", lambda jobs, n: planned.append(list(jobs)))
+    flat_after = {("paper", "gains", "ppo"): 2, ("paper", "gains", "sac"): 1}  # rounds
+    calls = dict.fromkeys(flat_after, 0)
+
+    def fake_flatness(args, row):
+        calls[row] += 1
+        return {"flat": calls[row] >= flat_after[row]}
+
+    monkeypatch.setattr(rb, "row_flatness", fake_flatness)
+    budgets = rb.train_until_flat(args)
+    base = rb.base_budgets(args)
+    assert budgets == {**base, ("paper", "gains", "ppo"): 2 * base["paper", "gains", "ppo"]}
+    assert len(planned) == 2  # the plan, then the unflat row at twice its budget
+    steps = {j.name: j.steps for j in planned[1] if "/" in j.name}
+    assert steps["paper/gains/ppo/0"] == 2 * base["paper", "gains", "ppo"]
+    assert steps["paper/gains/sac/0"] == base["paper", "gains", "sac"]
+    ppo_episodes = 2 * base["paper", "gains", "ppo"] // rb.EPISODE_STEPS
+    assert f"bees paper {ppo_episodes}" in {j.name for j in planned[1]}  # Bees at the new budget

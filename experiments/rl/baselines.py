@@ -19,7 +19,9 @@ algorithm's YAML with ``TASK-offset: env_kwargs: fixed_gains`` set to them.
 
 A learning curve has flattened when its last 20 % of the budget improves the mean return (over
 seeds) by less than the seed-to-seed spread (std over seeds of each seed's final mean return);
-the table says, per row.
+the table says, per row. A row that has not flattened trains on to twice its budget (its runs
+resume from their checkpoints), at most ``--extend`` times (default once), and Bees runs at its
+new budget too.
 
 Each job (a Bees run, a ``train_rl`` run) runs as its own process, ``--jobs`` at a time, and is
 printed as a command before it starts. A finished job is read, not redone; a run with a
@@ -245,29 +247,35 @@ def planned_runs(args: argparse.Namespace) -> list[tuple[str, str, str]]:
     ]
 
 
-def agent_episodes(args: argparse.Namespace) -> dict[str, int]:
-    """Each algorithm's budget per seed in episodes."""
-    return {a: getattr(args, f"{a}_steps") // EPISODE_STEPS for a in args.algos}
+Row = tuple[str, str, str]
+"""(task, mode, algo): one trained row of the table."""
 
 
-def bees_budgets(args: argparse.Namespace) -> list[int]:
-    """The Bees budgets in episodes: each agent's, and the paper's."""
-    return sorted({*agent_episodes(args).values(), args.bees_paper_episodes})
+def base_budgets(args: argparse.Namespace) -> dict[Row, int]:
+    """Each row's first budget in env steps (``--ppo-steps``, ``--sac-steps``)."""
+    return {row: getattr(args, f"{row[2]}_steps") for row in planned_runs(args)}
 
 
-def plan(args: argparse.Namespace) -> list[Job]:
-    """Every job of the page: the Bees runs, then the training runs (offset after its Bees)."""
+def bees_budgets(args: argparse.Namespace, budgets: dict[Row, int] | None = None) -> list[int]:
+    """The Bees budgets in episodes: each row's budget, and the paper's."""
+    steps = (budgets or base_budgets(args)).values()
+    return sorted({*(s // EPISODE_STEPS for s in steps), args.bees_paper_episodes})
+
+
+def plan(args: argparse.Namespace, budgets: dict[Row, int] | None = None) -> list[Job]:
+    """Every job of the page at the rows' ``budgets`` (env steps; default: the first ones):
+    the Bees runs, then the training runs (offset after its Bees)."""
+    budgets = budgets or base_budgets(args)
     py = sys.executable
     jobs = []
     for task in args.tasks:
-        for episodes in bees_budgets(args):
+        for episodes in bees_budgets(args, budgets):
             argv = [py, "-m", "experiments.rl.baselines", "--bees-only", "--tasks", task,
                     "--bees-episodes", str(episodes), "--bees-walls", str(args.bees_walls),
                     "--out", str(args.out)]  # fmt: skip
             done = bees_file(task, episodes, args.bees_walls, args.out)
             jobs.append(Job(f"bees {task} {episodes}", argv, done))
-    for task, mode, algo in planned_runs(args):
-        steps = getattr(args, f"{algo}_steps")
+    for (task, mode, algo), steps in budgets.items():
         hp = train_rl.load_hyperparams(algo, task, mode, None)
         for seed in args.seeds:
             out = run_dir(args, task, mode, algo, seed)
@@ -289,6 +297,23 @@ def plan(args: argparse.Namespace) -> list[Job]:
             name = f"{task}/{mode}/{algo}/{seed}"
             jobs.append(Job(name, argv, out / "final.json", needs, steps, prepare))
     return jobs
+
+
+def train_until_flat(args: argparse.Namespace) -> dict[Row, int]:
+    """Runs the plan; a row whose curve has not flattened trains on to twice its budget (its
+    runs resume from their checkpoints), at most ``--extend`` times. Returns the budgets."""
+    budgets = base_budgets(args)
+    for round_ in range(args.extend + 1):
+        run_jobs(plan(args, budgets), args.jobs)
+        if round_ == args.extend:
+            break
+        unflat = [row for row in budgets if not row_flatness(args, row)["flat"]]
+        if not unflat:
+            break
+        for row in unflat:
+            budgets[row] *= 2
+        print(f"not flat, trained on to twice the budget: {sorted(unflat)}", flush=True)
+    return budgets
 
 
 # -- the record ----------------------------------------------------------------------------------
@@ -320,10 +345,20 @@ def flatness(t: np.ndarray, f: np.ndarray) -> dict[str, Any]:
     return {"from_step": int(t[k]), "gain": gain, "spread": spread, "flat": bool(gain < spread)}
 
 
-def run_record(args: argparse.Namespace, task: str, mode: str, algo: str) -> dict[str, Any]:
-    """One trained row from its runs' final.json and evaluations."""
+def row_flatness(args: argparse.Namespace, row: Row) -> dict[str, Any]:
+    """The flatness test of one row's finished runs."""
+    t, f = _curves(args.out, [run_dir(args, *row, s) for s in args.seeds])
+    return flatness(t, f)
+
+
+def run_record(
+    args: argparse.Namespace, task: str, mode: str, algo: str, steps: int
+) -> dict[str, Any]:
+    """One trained row from its runs' final.json and evaluations (trained ``steps``)."""
     dirs = [run_dir(args, task, mode, algo, s) for s in args.seeds]
     finals = [json.loads((d / "final.json").read_text()) for d in dirs]
+    if any(f["timesteps"] < steps for f in finals):
+        raise RuntimeError(f"{task}/{mode}/{algo}: a run has not reached its {steps} steps")
     every = np.array([np.inf if v is None else -v for f in finals for v in f["returns"]])
     mean, std, bad = summary(-every)
     t, f = _curves(args.out, dirs)
@@ -351,13 +386,15 @@ def run_record(args: argparse.Namespace, task: str, mode: str, algo: str) -> dic
     return row
 
 
-def fixed_record(args: argparse.Namespace, task: str) -> dict[str, Any]:
+def fixed_record(
+    args: argparse.Namespace, task: str, budgets: dict[Row, int] | None = None
+) -> dict[str, Any]:
     """The fixed-gains rows of ``task``: the paper's two sets and every Bees budget."""
     candidates: list[tuple[str, ImpedanceGains, dict[str, Any]]] = [
         ("paper initial", PAPER_INITIAL, {}),
         ("paper optimum", PAPER_OPTIMUM, {}),
     ]
-    for episodes in bees_budgets(args):
+    for episodes in bees_budgets(args, budgets):
         found = read_bees(args, task, episodes)
         name = f"Bees, {found['episodes']} episodes"
         candidates.append((name, ImpedanceGains.from_array(found["gains"]), found))
@@ -576,6 +613,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=PAPER_EPISODES,
         help="the long Bees budget (the paper's) whose gains the offset agents perturb",
     )
+    p.add_argument(
+        "--extend",
+        type=at_least(0),
+        default=1,
+        help="times a row whose curve has not flattened trains on to twice its budget",
+    )
     p.add_argument("--jobs", type=at_least(1), default=1, help="processes at a time")
     p.add_argument("--out", type=Path, default=Path("results/rl"))
     p.add_argument("--docs", type=Path, default=Path("docs"))
@@ -609,14 +652,15 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     # SIGTERM (kill, a batch system) stops as Ctrl-C does: the running jobs checkpoint first
     signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
-    run_jobs(plan(args), args.jobs)
+    budgets = train_until_flat(args)
     cmd = sys.argv[1:] if argv is None else list(argv)
     results: dict[str, Any] = {"command": cmd, "runs": {}, "fixed": {}}
     for task in args.tasks:
-        results["fixed"][task] = fixed_record(args, task)
-        for task_, mode, algo in planned_runs(args):
+        results["fixed"][task] = fixed_record(args, task, budgets)
+        for (task_, mode, algo), steps in budgets.items():
             if task_ == task:
-                results["runs"][f"{task}/{mode}/{algo}"] = run_record(args, task, mode, algo)
+                key = f"{task}/{mode}/{algo}"
+                results["runs"][key] = run_record(args, task, mode, algo, steps)
     results["wall_s"] = time.perf_counter() - t0
     publish(results, args)
     return 0
