@@ -19,6 +19,8 @@ def test_flatness_says_no_while_the_last_fifth_improves_more_than_the_seed_sprea
     assert result["spread"] == pytest.approx(1.0) and not result["flat"]
     flat = np.array([np.r_[100.0 - t[:8], [20, 20, 20]] + d for d in (-5.0, 0.0, 5.0)])
     assert rb.flatness(t, flat)["flat"] and rb.flatness(t, flat)["gain"] == 0.0
+    never = np.full((3, len(t)), np.nan)  # no seed ever finished an episode in contact
+    assert rb.flatness(t, never)["flat"] is None
 
 
 def test_the_plan_has_bees_at_each_agent_budget_and_offset_waits_for_the_long_bees(tmp_path):
@@ -87,7 +89,7 @@ def test_bees_only_needs_no_rl_extra_and_a_stray_budget_flag_is_a_usage_error(ca
 
 def test_rows_that_have_not_flattened_train_on_to_twice_their_budget(tmp_path, monkeypatch):
     args = rb.build_parser().parse_args(
-        ["--tasks", "paper", "--modes", "gains", "--out", str(tmp_path), "--extend", "2"]
+        ["--tasks", "paper", "--modes", "gains", "torque", "--out", str(tmp_path), "--extend", "2"]
     )
     planned = []
     monkeypatch.setattr(rb, "run_jobs", lambda jobs, n: planned.append(list(jobs)))
@@ -95,6 +97,8 @@ def test_rows_that_have_not_flattened_train_on_to_twice_their_budget(tmp_path, m
     calls = dict.fromkeys(flat_after, 0)
 
     def fake_flatness(args, row):
+        if row[1] == "torque":  # never a finite f_obj: nothing to measure, not trained on
+            return {"flat": None}
         calls[row] += 1
         return {"flat": calls[row] >= flat_after[row]}
 

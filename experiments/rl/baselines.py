@@ -307,7 +307,8 @@ def train_until_flat(args: argparse.Namespace) -> dict[Row, int]:
         run_jobs(plan(args, budgets), args.jobs)
         if round_ == args.extend:
             break
-        unflat = [row for row in budgets if not row_flatness(args, row)["flat"]]
+        # flat None (no finite f_obj to measure) is not trained on: more steps cannot show it
+        unflat = [row for row in budgets if row_flatness(args, row)["flat"] is False]
         if not unflat:
             break
         for row in unflat:
@@ -339,9 +340,13 @@ def flatness(t: np.ndarray, f: np.ndarray) -> dict[str, Any]:
     """
     final = t[-1]
     k = int(np.argmin(np.abs(t - (1 - FLAT_TAIL) * final)))
-    mean = np.nanmean(f, axis=0)
+    if not (np.isfinite(f[:, k]).any() and np.isfinite(f[:, -1]).any()):
+        # no seed finished an evaluation episode in contact there: nothing to measure
+        return {"from_step": int(t[k]), "gain": None, "spread": None, "flat": None}
+    with np.errstate(invalid="ignore"):
+        mean = np.nanmean(f, axis=0)
+        spread = float(np.nanstd(f[:, -1], ddof=1)) if f.shape[0] > 1 else float("nan")
     gain = float(mean[k] - mean[-1])
-    spread = float(np.nanstd(f[:, -1], ddof=1)) if f.shape[0] > 1 else float("nan")
     return {"from_step": int(t[k]), "gain": gain, "spread": spread, "flat": bool(gain < spread)}
 
 
@@ -435,6 +440,8 @@ def budget_episodes(entry: dict[str, Any]) -> str:
 
 def _flat(r: dict[str, Any]) -> str:
     fl = r["flatness"]
+    if fl["flat"] is None:
+        return "n/a: no finite f_obj"
     mark = "yes" if fl["flat"] else "**no**"
     return f"{mark}: {fl['gain']:.3g} vs {fl['spread']:.3g}"
 
@@ -491,6 +498,13 @@ def verdicts(results: dict[str, Any]) -> str:
             equal = min(bees, key=lambda ne: abs(ne[1]["episodes"] - ep))
             word = "beats" if r["mean"] > equal[1]["mean"] else "trails"
             flat = "" if r["flatness"]["flat"] else " (its curve has not flattened)"
+            if not np.isfinite(r["mean"]):
+                lines.append(
+                    f"  {algo.upper()} `{mode}` ({ep} episodes) finished no evaluation episode "
+                    f"in contact (no finite f_obj; Bees at {equal[1]['episodes']} episodes: "
+                    f"{-equal[1]['mean']:.4g})."
+                )
+                continue
             lines.append(
                 f"  {algo.upper()} `{mode}` ({ep} episodes, f_obj {-r['mean']:.4g}) {word} "
                 f"Bees at {equal[1]['episodes']} episodes (f_obj {-equal[1]['mean']:.4g}){flat}."

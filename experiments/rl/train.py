@@ -868,15 +868,22 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if in_main:
             signal.signal(signal.SIGINT, previous)
-    print(
-        f"{args.task}/{args.action_mode}/{args.algo} seed {args.seed}: "
-        f"{final['timesteps']} steps, return (-f_obj) {final['mean_return']:.4g} "
-        f"± {final['std_return']:.3g} over {len(final['returns'])} episodes "
-        f"({final['n_no_contact_or_diverged']} without contact or diverged), "
-        f"{final['env_steps_per_s']:.0f} env steps/s, {final['wall_s']:.0f} s",
-        file=sys.stderr,
-    )
+    print(summary_line(final), file=sys.stderr)
     return 0
+
+
+def summary_line(final: Mapping[str, Any]) -> str:
+    """The one line ``main`` prints about a finished run (from its final.json)."""
+    if final["mean_return"] is None:  # no evaluation episode touched the wall and finished
+        score = "no finite return"
+    else:
+        score = f"return (-f_obj) {final['mean_return']:.4g} ± {final['std_return']:.3g}"
+    return (
+        f"{final['task']}/{final['action_mode']}/{final['algo']} seed {final['seed']}: "
+        f"{final['timesteps']} steps, {score} over {len(final['returns'])} episodes "
+        f"({final['n_no_contact_or_diverged']} without contact or diverged), "
+        f"{final['env_steps_per_s']:.0f} env steps/s, {final['wall_s']:.0f} s"
+    )
 
 
 if __name__ == "__main__":
