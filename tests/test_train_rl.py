@@ -447,3 +447,15 @@ def test_help_works_and_a_missing_extra_is_one_line_without_pyyaml(tmp_path):
     (line,) = done.stderr.strip().splitlines()
     assert 'pip install -e ".[rl]"' in line and "yaml" in line
     assert not (tmp_path / "run").exists()
+
+
+def test_the_summary_line_of_a_run_without_a_finite_return_says_so():
+    final = {
+        "task": "paper", "action_mode": "torque", "algo": "ppo", "seed": 0, "timesteps": 10,
+        "mean_return": None, "std_return": None, "returns": [None, None],
+        "n_no_contact_or_diverged": 2, "env_steps_per_s": 5.0, "wall_s": 2.0,
+    }  # fmt: skip
+    line = train_rl.summary_line(final)
+    assert "no finite return over 2 episodes (2 without contact or diverged)" in line
+    done = {**final, "mean_return": -1.5, "std_return": 0.25, "n_no_contact_or_diverged": 0}
+    assert "return (-f_obj) -1.5 ± 0.25 over 2 episodes" in train_rl.summary_line(done)
