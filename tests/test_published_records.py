@@ -9,6 +9,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from experiments.rl import baselines
@@ -38,17 +39,39 @@ def test_rl_table_is_its_record():
     assert printed == baselines.table_of_record(DOCS / "rl" / "results.json")
 
 
-def test_rl_budgets_are_stated_in_episodes():
-    """The verdict cites the budgets of the record: 400 Bees evaluations (episodes) per task
-    against PPO's and SAC's episodes per seed."""
+def test_rl_budgets_are_stated_in_episodes_and_equal_budget_bees_rows_exist():
+    """Every agent row states its budget; Bees ran at each row's budget and the paper's."""
     r = json.loads((DOCS / "rl" / "results.json").read_text())
-    ppo = {v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items() if "ppo" in k}
-    sac = {v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items() if "sac" in k}
-    bees = {e["evals"] for f in r["fixed"].values() for n, e in f.items() if n == "Bees"}
-    assert (ppo, sac, bees) == ({8}, {3}, {400})
-    text = _words((DOCS / "rl.md").read_text())
-    assert "(400 episodes against 8 and 3)" in text
-    assert "win on every task" not in text and "are safe" not in text
+    rows = {k: v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items()}
+    page = (DOCS / "rl.md").read_text()
+    for task, fixed in r["fixed"].items():
+        bees = {e["episodes"] for n, e in fixed.items() if n.startswith("Bees")}
+        walls = 5 if task == "randomized" else 1  # whole evaluations of 5 walls each
+        budgets = set(rows.values()) | {18_243}  # every task has every row's budget
+        assert bees == {(b // walls) * walls for b in budgets}, (task, bees)
+    for key, e in rows.items():
+        task, mode, algo = key.split("/")
+        assert f"| {task} | {algo.upper()} | {mode} | {e} (" in page  # the budget column
+    assert "win on every task" not in page and "are safe" not in page
+
+
+def test_rl_rows_record_three_seeds_and_their_flatness_is_recomputed_from_the_curves():
+    r = json.loads((DOCS / "rl" / "results.json").read_text())
+    modes = {k.split("/")[1] for k in r["runs"]}
+    assert {"gains", "offset", "torque"} <= modes
+    assert {k.split("/")[0] for k in r["runs"]} == {"paper", "realistic", "randomized"}
+    for key, row in r["runs"].items():
+        assert len(row["seeds"]) >= 3, key
+        curve = row["curve"]
+        f = np.array(curve["f_obj"], dtype=float)
+        assert f.shape == (len(row["seeds"]), len(curve["timesteps"]))
+        assert baselines.flatness(np.array(curve["timesteps"]), f) == row["flatness"], key
+        if key.startswith("randomized/"):
+            assert "ood_mean" in row  # scored beyond the training walls too
+    begin, end = baselines._markers("main-verdicts")
+    page = (DOCS / "rl.md").read_text()
+    printed = page.split(begin, 1)[1].split(end, 1)[0].strip()
+    assert printed == baselines.verdicts(r)
 
 
 def test_contact_study_page_is_its_record():

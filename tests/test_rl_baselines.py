@@ -96,7 +96,7 @@ def test_rows_that_have_not_flattened_train_on_to_twice_their_budget(tmp_path, m
     flat_after = {("paper", "gains", "ppo"): 2, ("paper", "gains", "sac"): 1}  # rounds
     calls = dict.fromkeys(flat_after, 0)
 
-    def fake_flatness(args, row):
+    def fake_flatness(args, row, steps):
         if row[1] == "torque":  # never a finite f_obj: nothing to measure, not trained on
             return {"flat": None}
         calls[row] += 1

@@ -308,7 +308,7 @@ def train_until_flat(args: argparse.Namespace) -> dict[Row, int]:
         if round_ == args.extend:
             break
         # flat None (no finite f_obj to measure) is not trained on: more steps cannot show it
-        unflat = [row for row in budgets if row_flatness(args, row)["flat"] is False]
+        unflat = [row for row, n in budgets.items() if row_flatness(args, row, n)["flat"] is False]
         if not unflat:
             break
         for row in unflat:
@@ -350,10 +350,12 @@ def flatness(t: np.ndarray, f: np.ndarray) -> dict[str, Any]:
     return {"from_step": int(t[k]), "gain": gain, "spread": spread, "flat": bool(gain < spread)}
 
 
-def row_flatness(args: argparse.Namespace, row: Row) -> dict[str, Any]:
-    """The flatness test of one row's finished runs."""
+def row_flatness(args: argparse.Namespace, row: Row, steps: int) -> dict[str, Any]:
+    """The flatness test of one row's runs at a budget of ``steps`` (the evaluations up to
+    it: a run may have trained on since, in an earlier call)."""
     t, f = _curves(args.out, [run_dir(args, *row, s) for s in args.seeds])
-    return flatness(t, f)
+    keep = t <= steps
+    return flatness(t[keep], f[:, keep])
 
 
 def run_record(
@@ -362,8 +364,11 @@ def run_record(
     """One trained row from its runs' final.json and evaluations (trained ``steps``)."""
     dirs = [run_dir(args, task, mode, algo, s) for s in args.seeds]
     finals = [json.loads((d / "final.json").read_text()) for d in dirs]
-    if any(f["timesteps"] < steps for f in finals):
-        raise RuntimeError(f"{task}/{mode}/{algo}: a run has not reached its {steps} steps")
+    if any(f["timesteps"] != steps for f in finals):
+        raise RuntimeError(
+            f"{task}/{mode}/{algo}: its runs trained {[f['timesteps'] for f in finals]} steps, "
+            f"not the row's {steps} (a run trained on by another call)"
+        )
     every = np.array([np.inf if v is None else -v for f in finals for v in f["returns"]])
     mean, std, bad = summary(-every)
     t, f = _curves(args.out, dirs)
@@ -379,7 +384,7 @@ def run_record(
         "train_wall_s": float(np.mean([f["train_wall_s"] for f in finals])),
         "wall_s": float(np.mean([f["wall_s"] for f in finals])),
         "steps_per_s": float(np.mean([f["env_steps_per_s"] for f in finals])),
-        "t1": float(np.nanmean([np.nan if v is None else v for f in finals for v in f["t1"]])),
+        "t1": _nanmean([np.nan if v is None else v for f in finals for v in f["t1"]]),
         "curve": {"timesteps": t.tolist(), "f_obj": f.tolist()},
         "flatness": flatness(t, f),
     }
@@ -421,8 +426,39 @@ def fixed_record(
 
 
 # -- the page ------------------------------------------------------------------------------------
-def _fmt(mean: float, std: float) -> str:
-    return "no contact" if not np.isfinite(mean) else f"{mean:.4g} ± {std:.2g}"
+def _fmt(mean: float | None, std: float | None) -> str:
+    return "no contact" if not _finite(mean) else f"{mean:.4g} ± {std:.2g}"
+
+
+def _nanmean(values: Sequence[float]) -> float:
+    """The mean of the finite values (nan when there is none, without numpy's warning)."""
+    ok = [v for v in values if np.isfinite(v)]
+    return float(np.mean(ok)) if ok else float("nan")
+
+
+def _t1(row: dict[str, Any]) -> str:
+    return f"{row['t1']:.2f}" if _finite(row["t1"]) else "never"
+
+
+def _finite(value: float | None) -> bool:
+    """Whether a recorded number is one (the record stores -inf and nan as null)."""
+    return value is not None and bool(np.isfinite(value))
+
+
+def _mean(row: dict[str, Any]) -> float:
+    """A row's mean return, -inf where no episode had a finite one (null in the record)."""
+    return row["mean"] if _finite(row["mean"]) else -np.inf
+
+
+def json_record(value: Any) -> Any:
+    """``value`` with every non-finite float as None: strict JSON (``write_json``)."""
+    if isinstance(value, dict):
+        return {k: json_record(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_record(v) for v in value]
+    if isinstance(value, float | np.floating) and not np.isfinite(value):
+        return None
+    return value
 
 
 def budget_episodes(entry: dict[str, Any]) -> str:
@@ -469,7 +505,7 @@ def table(results: dict[str, Any]) -> str:
             lines.append(
                 f"| {task} | fixed gains: {name} ({g}) | — | {budget_episodes(e)} "
                 f"| {_fmt(e['mean'], e['std'])} |{ood_cell(e)} {e['bad']} of {e['n']} "
-                f"| {e['t1']:.2f} | — | — | — |"
+                f"| {_t1(e)} | — | — | — |"
             )
         for key, r in results["runs"].items():
             t, mode, algo = key.split("/")
@@ -478,7 +514,7 @@ def table(results: dict[str, Any]) -> str:
             lines.append(
                 f"| {task} | {algo.upper()} | {mode} | {budget_episodes(r)} "
                 f"| {_fmt(r['mean'], r['std'])} |{ood_cell(r)} {r['bad']} of {r['n']} "
-                f"| {r['t1']:.2f} | {_flat(r)} | {r['train_wall_s']:.0f} | {r['steps_per_s']:.0f} |"
+                f"| {_t1(r)} | {_flat(r)} | {r['train_wall_s']:.0f} | {r['steps_per_s']:.0f} |"
             )
     return "\n".join(lines)
 
@@ -491,14 +527,16 @@ def verdicts(results: dict[str, Any]) -> str:
         if not runs:
             continue
         lines = [f"- **`{task}`.**"]
-        for key, r in sorted(runs.items(), key=lambda kv: -kv[1]["mean"]):
+        for key, r in sorted(runs.items(), key=lambda kv: -_mean(kv[1])):
             _, mode, algo = key.split("/")
             ep = r["timesteps"] // EPISODE_STEPS
             bees = [(n, e) for n, e in fixed.items() if e.get("episodes") is not None]
             equal = min(bees, key=lambda ne: abs(ne[1]["episodes"] - ep))
-            word = "beats" if r["mean"] > equal[1]["mean"] else "trails"
-            flat = "" if r["flatness"]["flat"] else " (its curve has not flattened)"
-            if not np.isfinite(r["mean"]):
+            word = "beats" if _mean(r) > _mean(equal[1]) else "trails"
+            flat = {True: "", False: " (its curve has not flattened)"}.get(
+                r["flatness"]["flat"], " (flatness not measurable: too few finite scores)"
+            )
+            if not _finite(r["mean"]):
                 lines.append(
                     f"  {algo.upper()} `{mode}` ({ep} episodes) finished no evaluation episode "
                     f"in contact (no finite f_obj; Bees at {equal[1]['episodes']} episodes: "
@@ -509,9 +547,9 @@ def verdicts(results: dict[str, Any]) -> str:
                 f"  {algo.upper()} `{mode}` ({ep} episodes, f_obj {-r['mean']:.4g}) {word} "
                 f"Bees at {equal[1]['episodes']} episodes (f_obj {-equal[1]['mean']:.4g}){flat}."
             )
-        best_name, best = max(fixed.items(), key=lambda kv: kv[1]["mean"])
-        top_key, top = max(runs.items(), key=lambda kv: kv[1]["mean"])
-        who = "an agent" if top["mean"] > best["mean"] else "fixed gains"
+        best_name, best = max(fixed.items(), key=lambda kv: _mean(kv[1]))
+        top_key, top = max(runs.items(), key=lambda kv: _mean(kv[1]))
+        who = "an agent" if _mean(top) > _mean(best) else "fixed gains"
         lines.append(
             f"  Best on the test episodes: {who} — "
             + (
@@ -523,6 +561,19 @@ def verdicts(results: dict[str, Any]) -> str:
                 f"({top_key.split('/')[2].upper()} `{top_key.split('/')[1]}`) {-top['mean']:.4g}."
             )
         )
+        ood = {k: r for k, r in runs.items() if _finite(r.get("ood_mean"))}
+        if ood:
+            okey, orow = max(ood.items(), key=lambda kv: kv[1]["ood_mean"])
+            fname, frow = max(
+                ((n, e) for n, e in fixed.items() if _finite(e.get("ood_mean"))),
+                key=lambda ne: ne[1]["ood_mean"],
+            )
+            who = "an agent" if orow["ood_mean"] > frow["ood_mean"] else "fixed gains"
+            lines.append(
+                f"  Best on the ood walls: {who} — best agent {okey.split('/')[2].upper()} "
+                f"`{okey.split('/')[1]}` f_obj {-orow['ood_mean']:.4g}, best fixed gains "
+                f"{fname} {-frow['ood_mean']:.4g}."
+            )
         out.append(" ".join(lines))
     return "\n".join(out)
 
@@ -676,7 +727,7 @@ def main(argv: list[str] | None = None) -> int:
                 key = f"{task}/{mode}/{algo}"
                 results["runs"][key] = run_record(args, task, mode, algo, steps)
     results["wall_s"] = time.perf_counter() - t0
-    publish(results, args)
+    publish(json_record(results), args)
     return 0
 
 
