@@ -538,20 +538,20 @@ def verdicts(results: dict[str, Any]) -> str:
             )
             if not _finite(r["mean"]):
                 lines.append(
-                    f"  {algo.upper()} `{mode}` ({ep} episodes) finished no evaluation episode "
+                    f"  - {algo.upper()} `{mode}` ({ep} episodes) finished no evaluation episode "
                     f"in contact (no finite f_obj; Bees at {equal[1]['episodes']} episodes: "
                     f"{-equal[1]['mean']:.4g})."
                 )
                 continue
             lines.append(
-                f"  {algo.upper()} `{mode}` ({ep} episodes, f_obj {-r['mean']:.4g}) {word} "
+                f"  - {algo.upper()} `{mode}` ({ep} episodes, f_obj {-r['mean']:.4g}) {word} "
                 f"Bees at {equal[1]['episodes']} episodes (f_obj {-equal[1]['mean']:.4g}){flat}."
             )
         best_name, best = max(fixed.items(), key=lambda kv: _mean(kv[1]))
         top_key, top = max(runs.items(), key=lambda kv: _mean(kv[1]))
         who = "an agent" if _mean(top) > _mean(best) else "fixed gains"
         lines.append(
-            f"  Best on the test episodes: {who} — "
+            f"  - Best on the test episodes: {who} — "
             + (
                 f"{top_key.split('/')[2].upper()} `{top_key.split('/')[1]}`, f_obj "
                 f"{-top['mean']:.4g}, against {best_name} {-best['mean']:.4g}."
@@ -570,11 +570,11 @@ def verdicts(results: dict[str, Any]) -> str:
             )
             who = "an agent" if orow["ood_mean"] > frow["ood_mean"] else "fixed gains"
             lines.append(
-                f"  Best on the ood walls: {who} — best agent {okey.split('/')[2].upper()} "
+                f"  - Best on the ood walls: {who} — best agent {okey.split('/')[2].upper()} "
                 f"`{okey.split('/')[1]}` f_obj {-orow['ood_mean']:.4g}, best fixed gains "
                 f"{fname} {-frow['ood_mean']:.4g}."
             )
-        out.append(" ".join(lines))
+        out.append("\n".join(lines))
     return "\n".join(out)
 
 
