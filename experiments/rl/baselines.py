@@ -318,7 +318,7 @@ def train_until_flat(args: argparse.Namespace) -> dict[Row, int]:
 
 
 # -- the record ----------------------------------------------------------------------------------
-def _curves(out: Path, runs: Sequence[Path]) -> tuple[np.ndarray, np.ndarray]:
+def _curves(runs: Sequence[Path]) -> tuple[np.ndarray, np.ndarray]:
     """(timesteps, per-seed mean f_obj at each evaluation) of the evaluations all runs have."""
     loaded = [np.load(r / "evaluations.npz") for r in runs]
     n = min(len(r["timesteps"]) for r in loaded)
@@ -353,7 +353,7 @@ def flatness(t: np.ndarray, f: np.ndarray) -> dict[str, Any]:
 def row_flatness(args: argparse.Namespace, row: Row, steps: int) -> dict[str, Any]:
     """The flatness test of one row's runs at a budget of ``steps`` (the evaluations up to
     it: a run may have trained on since, in an earlier call)."""
-    t, f = _curves(args.out, [run_dir(args, *row, s) for s in args.seeds])
+    t, f = _curves([run_dir(args, *row, s) for s in args.seeds])
     keep = t <= steps
     return flatness(t[keep], f[:, keep])
 
@@ -371,7 +371,7 @@ def run_record(
         )
     every = np.array([np.inf if v is None else -v for f in finals for v in f["returns"]])
     mean, std, bad = summary(-every)
-    t, f = _curves(args.out, dirs)
+    t, f = _curves(dirs)
     row = {
         "timesteps": finals[0]["timesteps"],
         "num_envs": finals[0].get("num_envs"),

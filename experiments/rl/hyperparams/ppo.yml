@@ -9,8 +9,9 @@
 # - normalize: as rl-zoo does for MuJoCo PPO; observations span 0.08 to 75 in std and per-step
 #   rewards differ by ~3500x between action modes.
 # - n_envs 16, n_steps 128: a 2048-step rollout (1.7 episodes) per update, as rl-zoo's
-#   vectorised MuJoCo entries; batch 256 x 10 epochs = 80 gradient steps per update, so the
-#   16-env native vector env (train_rl --num-envs 16) trains at ~3.5k env steps/s on 2 cores.
+#   vectorised MuJoCo entries; batch 256 x 10 epochs = 80 gradient steps per update
+#   on the 16-env native vector env (train_rl --num-envs 16); docs/rl.md's table gives the
+#   training throughput this measured.
 # - log_std_init -1 (std 0.37): with std 1 most actions saturate at the box edges, and gains
 #   that jump across the box every 10 ms cost far more than the tuned ones.
 default:

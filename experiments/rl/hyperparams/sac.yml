@@ -13,8 +13,9 @@
 #   from ~0.02 (gains) to ~70 (torque, random actions) on one task: VecNormalize lets one set
 #   of learning rates serve every task and action mode (the replay buffer keeps raw values).
 # - net [64, 64]; n_envs 8 with train_freq 1 and gradient_steps 1: one gradient step per 8 env
-#   steps (one per step of the 8-env vector env, train_rl --num-envs 8), ~800 env steps/s on
-#   2 cores; the buffer holds the whole run (buffer_size >= the published 120 000 steps).
+#   steps (one per step of the 8-env vector env, train_rl --num-envs 8; docs/rl.md's
+#   table gives the throughput); the buffer holds the whole run (300 000 >= the published
+#   150 000 steps).
 default:
   policy: MlpPolicy
   n_envs: 8
