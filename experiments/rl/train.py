@@ -18,13 +18,15 @@ objective window, scored as -f_obj (``experiments.rl.evaluation``); the scores g
 boundaries of the algorithm's loop (after a PPO update, after a SAC step), the first at or after
 each multiple of ``--eval-freq``. A checkpoint (``checkpoint/``) holds everything the rest of the
 run depends on: the model with its optimizers, the replay buffer, the VecNormalize statistics,
-the training envs' episodes so far (replayed on resume), the Monitor state, the RNG states
+the training envs' state (the native vector env's, ``--num-envs``; single envs' episodes so far,
+replayed on resume), the Monitor state, the RNG states
 (Python, NumPy, torch, the action space) and the counters; it is written, atomically, before the
 evaluation record it covers. Ctrl-C stops at the next boundary with a checkpoint and exits 130
 saying how to resume (a second Ctrl-C stops at once, from the last checkpoint). ``--resume``
 continues from the checkpoint up to ``--timesteps`` in all, appending to the monitor and
 evaluation files, and ends with exactly the result of an uninterrupted run. The run ends with
-``final.json`` (scores, wall time, env steps/s; the steps count every segment).
+``final.json`` (scores, for a randomized task also on its ood split, wall time, env steps/s;
+the steps count every segment).
 """
 
 from __future__ import annotations
