@@ -12,7 +12,8 @@ The package holds:
   drives it);
 - ``controllers.impedance.ImpedanceController``: the paper's law in Python through ``mjData``,
   step by step, kept as the independent implementation the engine is pinned to;
-- ``controllers.gains`` (``ImpedanceGains``, (k, b, i) and their checks),
+- ``controllers.gains`` (``ImpedanceGains``, (k, b, i) and their checks; a batch of them:
+  ``validate_gain_batch``, the paper's law's check, in ``controllers.laws``),
   ``controllers.feedforward`` (the tau_ff modes), ``controllers.kinematics`` (Eq. 8, 9 and
   the arm's gravity), ``controllers.reference`` (the desired trajectory a law tracks);
 - ``controllers.paper``: every number taken from the paper (Tables 1 and 2, Fig. 7);
@@ -43,9 +44,9 @@ from controllers.exceptions import (
     UnknownNameError,
 )
 from controllers.feedforward import FEEDFORWARD_MODES, check_feedforward
-from controllers.gains import GAIN_NAMES, ImpedanceGains, validate_gain_batch
+from controllers.gains import GAIN_NAMES, ImpedanceGains
 from controllers.impedance import ImpedanceController
-from controllers.laws import LAWS, Law, get_law, register
+from controllers.laws import LAWS, Law, get_law, register, validate_gain_batch
 from controllers.paper import GAIN_BOUNDS, PAPER_INITIAL, PAPER_OPTIMUM
 from controllers.reference import Reference
 

@@ -1,4 +1,4 @@
-"""The checks of plain arguments that every package shares (ints, seeds, threads).
+"""The checks of plain arguments that every package shares (ints, seeds, threads, reals).
 
 One rule at every public boundary (``simulate``, ``evaluate``, ``task_objective``, both envs'
 constructors and ``reset``): an integer argument is a Python ``int`` or a NumPy integer scalar
@@ -22,6 +22,45 @@ SEED_RANGE = "an int in [0, 2**64) (a Python or NumPy integer, not a bool, float
 def is_integer(value: object) -> bool:
     """Whether ``value`` is a Python or NumPy integer scalar (a bool is not)."""
     return isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+
+
+def is_real(value: object) -> bool:
+    """Whether ``value`` is a real number: int or float (NumPy's too), not a bool or complex."""
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
+        value, bool | np.bool_
+    )
+
+
+def real_array(value: object, field: str, allowed: str, names: tuple[str, ...] = ()) -> np.ndarray:
+    """``value`` as a float array when every entry is a real number; else names the entry.
+
+    ``names`` label the last axis (a law's parameter names) in the error; without them the
+    entry is named by its index (``gains[1][2]``).
+
+    Raises:
+        InvalidParameterError: ``value`` is a string, a dict, None or ragged, or an entry is
+            not a real number (a bool, a complex or a string is refused, not converted).
+    """
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf":
+        return value.astype(float, copy=False)
+    if isinstance(value, str | bytes | dict) or value is None:
+        raise InvalidParameterError(field, value, allowed)
+    try:
+        obj = np.asarray(value, dtype=object)
+    except (TypeError, ValueError):  # a ragged nest of sequences
+        raise InvalidParameterError(field, value, allowed) from None
+    for index, entry in np.ndenumerate(obj):
+        if not is_real(entry):
+            n = len(names)
+            if obj.ndim == 2 and obj.shape[1] == n:
+                where = f"[{index[0]}].{names[index[1]]}"
+            elif obj.shape == (n,):
+                where = f".{names[index[0]]}"
+            else:
+                where = "".join(f"[{i}]" for i in index)
+            kind = type(entry).__name__
+            raise InvalidParameterError(f"{field}{where}", entry, f"a real number, not a {kind}")
+    return obj.astype(float)
 
 
 def check_int(value: object, field: str, minimum: int = 0, maximum: int | None = None) -> int:

@@ -11,10 +11,10 @@ from collections.abc import Mapping
 import numpy as np
 
 from controllers.exceptions import InvalidParameterError, UnknownNameError
-from controllers.gains import ImpedanceGains, real_array
+from controllers.gains import ImpedanceGains
 from controllers.laws.base import Bounds
 from controllers.paper import GAIN_BOUNDS
-from controllers.validation import check_int
+from controllers.validation import check_int, real_array
 from envs.scenario import Scenario
 from envs.tasks import Task
 

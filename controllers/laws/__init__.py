@@ -11,6 +11,8 @@ the league (``task_objective``) and ``train_rl`` through ``envs.engine``.
 
 from __future__ import annotations
 
+import numpy as np
+
 from controllers.exceptions import UnknownNameError
 from controllers.laws import (
     admittance,
@@ -48,6 +50,20 @@ def get_law(name: str | Law) -> Law:
     return law.scheduled() if suffix else law
 
 
+def validate_gain_batch(gains: np.ndarray | list) -> np.ndarray:
+    """Checks a batch of gains of shape (N, 3): finite and >= 0; returns it as a float array.
+
+    The paper's law's ``Law.check`` (one check for every law's parameters). It lives here,
+    not in ``controllers.gains``: the laws import ``controllers.paper``, which imports the gains.
+
+    Raises:
+        InvalidParameterError: naming the shape problem, or the gain and row that is bad (a
+            value that is not a real number, such as a string, a bool or a complex number, is
+            refused, not converted).
+    """
+    return get_law("impedance").check(gains, "gains")
+
+
 def register(law: Law) -> Law:
     """Adds ``law`` to the registry (a new law is one module plus this call)."""
     LAWS[law.name] = law
@@ -64,4 +80,5 @@ __all__ = [
     "LawContext",
     "get_law",
     "register",
+    "validate_gain_batch",
 ]

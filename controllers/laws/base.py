@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from controllers.exceptions import InvalidParameterError
-from controllers.gains import real_array
+from controllers.validation import real_array
 
 Bounds = tuple[tuple[float, float], ...]
 #: The phases a schedule switches on (``Scenario.phase``).
