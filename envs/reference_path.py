@@ -7,12 +7,15 @@ t_push] holding at B; B -> C (quintic) on the next ``t_slide`` seconds holding t
 The joint path comes from analytic inverse kinematics (``controllers.kinematics``). The
 ``Reference`` dataclass itself lives in ``controllers.reference``: it is what a controller
 consumes, and the controllers package must not depend on envs.
+
+This module sits below ``envs.scenario`` (whose methods call it): it reads a scenario through
+``PathSpec``, the part of ``Scenario`` it needs, so it never imports ``envs.scenario``.
 """
 
 from __future__ import annotations
 
 import functools
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -24,8 +27,36 @@ from controllers.kinematics import (
 )
 from controllers.reference import Reference
 
-if TYPE_CHECKING:
-    from envs.scenario import Scenario
+
+class PathSpec(Protocol):
+    """What the path reads of a scenario: ``envs.scenario.Scenario`` is one.
+
+    Each member means what it does there. Hashable: ``build_reference`` caches per scenario.
+    """
+
+    @property
+    def point_a(self) -> np.ndarray: ...
+    @property
+    def point_b(self) -> np.ndarray: ...
+    @property
+    def point_c(self) -> np.ndarray: ...
+    @property
+    def normal(self) -> np.ndarray: ...
+    @property
+    def t_contact(self) -> float: ...
+    @property
+    def t_push(self) -> float: ...
+    @property
+    def t_slide(self) -> float: ...
+    @property
+    def t_slide_start(self) -> float: ...
+    @property
+    def force(self) -> float: ...
+    @property
+    def link_lengths(self) -> tuple[float, ...]: ...
+    @property
+    def elbow(self) -> str: ...
+    def times(self) -> np.ndarray: ...
 
 
 def quintic(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -40,7 +71,7 @@ def quintic(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def desired_tip(
-    scenario: Scenario, t: float | np.ndarray
+    scenario: PathSpec, t: float | np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Desired tip position, velocity and acceleration at t, each of shape t.shape + (2,)."""
     s = scenario
@@ -63,14 +94,14 @@ def desired_tip(
     return x, v, acc
 
 
-def desired_force(scenario: Scenario, t: float | np.ndarray) -> np.ndarray:
+def desired_force(scenario: PathSpec, t: float | np.ndarray) -> np.ndarray:
     """Desired normal force F_d(t): 0 before contact, a quintic ramp, then ``force``."""
     s, _, _ = quintic((np.asarray(t, dtype=float) - scenario.t_contact) / scenario.t_push)
     return scenario.force * s
 
 
 @functools.lru_cache(maxsize=16)
-def build_reference(scenario: Scenario) -> Reference:
+def build_reference(scenario: PathSpec) -> Reference:
     """Desired tip motion, force and joint motion on the control grid (cached per scenario)."""
     t = scenario.times()
     lengths = scenario.link_lengths
