@@ -30,7 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from envs import TASKS, evaluate, get_task
-from experiments.league.runner import Job, ray_job
+from experiments.league.jobs import Job, ray_job
 
 
 def gains_of(job: Job, bounds: np.ndarray) -> np.ndarray:

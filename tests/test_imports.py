@@ -21,17 +21,6 @@ KNOWN_CIRCLES: tuple[frozenset[str], ...] = (
     # issue 30: not fixed yet (registration.make_env imports the env inside the function;
     # the env imports registration's frame-skip helpers)
     frozenset({"envs.impedance2r_env", "envs.registration"}),
-    # issue 30: not fixed yet (runner's CLI sends --suite to suite_cli, whose functions import
-    # runner back; suite's functions import runner's Job, task_objective and run_league;
-    # scorecard's import suite's targets and suite_hash)
-    frozenset(
-        {
-            "experiments.league.runner",
-            "experiments.league.scorecard",
-            "experiments.league.suite",
-            "experiments.league.suite_cli",
-        }
-    ),
 )
 
 

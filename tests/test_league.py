@@ -7,14 +7,15 @@ import json
 import numpy as np
 import pytest
 
-import experiments.league.runner as league
+import experiments.league.jobs as league
 from controllers.exceptions import InvalidParameterError, UnknownNameError
 from controllers.paper import GAIN_BOUNDS
 from envs import Scenario, Task
+from experiments.league import runner
+from experiments.league.jobs import Job, make_jobs, run_league
 from experiments.league.optimizers import OPTIMIZERS
 from experiments.league.report import best_so_far, summarise, table, write_report
 from experiments.league.results import RESULTS_NAME, ResultsFile
-from experiments.league.runner import Job, make_jobs, run_league
 from tests.fs_helpers import BAD_OUT_CASES, bad_out, install_packages, run_installed
 
 # A short episode (1.2 s instead of 12 s): the same physics and objective, ~10x cheaper.
@@ -64,7 +65,7 @@ def test_unknown_names_are_refused_and_listed():
 )
 def test_cli_exits_2_naming_the_flag_before_running(argv, flag, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
-        league.main([*argv, "--out", str(tmp_path / "out")])
+        runner.main([*argv, "--out", str(tmp_path / "out")])
     assert exc.value.code == 2
     assert flag in capsys.readouterr().err
     assert not (tmp_path / "out").exists()  # nothing ran
@@ -77,7 +78,7 @@ def test_per_task_budgets():
 
 def test_help_exits_0(capsys):
     with pytest.raises(SystemExit) as exc:
-        league.main(["--help"])
+        runner.main(["--help"])
     assert exc.value.code == 0
     assert "--address" in capsys.readouterr().out
 
@@ -284,7 +285,7 @@ def test_each_bad_line_is_skipped_with_its_number_and_its_run_rerun(tmp_path, mo
 @pytest.mark.parametrize("flag", ["--tasks", "--optimizers"])
 def test_an_empty_name_list_is_a_usage_error_and_leaves_nothing(flag, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
-        league.main([flag, "", "--seeds", "1", "--evals", "3", "--out", str(tmp_path / "out")])
+        runner.main([flag, "", "--seeds", "1", "--evals", "3", "--out", str(tmp_path / "out")])
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert flag in err and "Traceback" not in err
@@ -298,7 +299,7 @@ def test_a_bad_out_is_a_usage_error_before_anything_runs(case, tmp_path, monkeyp
     argv += ["--no-ray", "--no-report"]
     out, guard = bad_out(case, tmp_path)
     with guard, pytest.raises(SystemExit) as exc:
-        league.main([*argv, "--out", str(out)])
+        runner.main([*argv, "--out", str(out)])
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "--out" in err and "Traceback" not in err
@@ -313,7 +314,7 @@ _RUN_SHORT = """
 import sys, warnings
 sys.path.insert(0, sys.argv[2])
 from tests.test_league import TASKS, jobs
-from experiments.league import runner as league
+from experiments.league import jobs as league
 try:
     league.run_league(jobs(), sys.argv[1], tasks=TASKS, use_ray=False, progress=False)
 except getattr(league, "LeagueBusyError", ()) as err:
@@ -349,7 +350,7 @@ def test_a_second_league_refuses_while_the_first_holds_the_folder(tmp_path, caps
     import sys
 
     hold = (
-        "import sys; from experiments.league.runner import league_lock\n"
+        "import sys; from experiments.league.jobs import league_lock\n"
         "with league_lock(sys.argv[1]):\n    print('held', flush=True); sys.stdin.read()\n"
     )
     holder = subprocess.Popen(
@@ -363,7 +364,7 @@ def test_a_second_league_refuses_while_the_first_holds_the_folder(tmp_path, caps
         with pytest.raises(league.LeagueBusyError, match=f"pid {holder.pid}"):
             run_league(jobs(), tmp_path, tasks=TASKS, use_ray=False, progress=False)
         argv = ["--tasks", "paper", "--optimizers", "random", "--seeds", "1", "--evals", "3"]
-        assert league.main([*argv, "--no-ray", "--out", str(tmp_path)]) == 1
+        assert runner.main([*argv, "--no-ray", "--out", str(tmp_path)]) == 1
         assert "another league" in capsys.readouterr().err
         assert not (tmp_path / RESULTS_NAME).exists()
     finally:
@@ -394,7 +395,7 @@ def test_commit_is_recorded_only_from_the_projects_own_checkout(tmp_path):
     subprocess.run([*git, "add", "-A"], check=True)
     subprocess.run([*git, "commit", "-qm", "other project"], check=True)
     code = (
-        "import json; from experiments.league import runner as league\n"
+        "import json; from experiments.league import jobs as league\n"
         "r = league.run_job(league.Job('paper', 'random', 0, 1), league.get_task('paper'))\n"
         "print(json.dumps([league.__file__, r['versions']]))"
     )

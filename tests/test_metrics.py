@@ -277,7 +277,7 @@ def test_a_diverged_rollout_has_no_metrics():
 def test_a_league_record_carries_its_best_point_s_metrics(tmp_path):
     from controllers.paper import GAIN_BOUNDS
     from envs import Task
-    from experiments.league.runner import Job, run_job
+    from experiments.league.jobs import Job, run_job
 
     task = Task("short", SHORT, GAIN_BOUNDS, "a short task (tests only)")
     record = run_job(Job("short", "random", 0, 8), task)

@@ -200,7 +200,7 @@ def test_league_on_the_laws_report_is_its_records():
 
 def test_league_page_states_the_realistic_numbers_of_its_record():
     """docs/league.md's table is its report's, and its realistic reading is the record's."""
-    from experiments.league import runner as league
+    from experiments.league import jobs as league
     from experiments.league.report import summarise, table
     from experiments.league.results import ResultsFile
 

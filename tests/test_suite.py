@@ -15,6 +15,7 @@ import pytest
 import experiments.league.runner as league
 from experiments.league import scorecard as sc
 from experiments.league.external import load_optimizer, run_external
+from experiments.league.jobs import task_objective
 from experiments.league.results import RESULTS_NAME, ResultsFile
 from experiments.league.suite import (
     SUITE_V1,
@@ -66,7 +67,7 @@ def test_the_randomized_task_is_the_mean_over_its_test_walls():
     each = [float(evaluate(x, base.scenario_for(s, "test"), seed=s, threads=1)[0])
             for s in range(5)]  # fmt: skip
     assert len(set(each)) == 5  # five different walls
-    assert league.task_objective(task)(x)[0] == pytest.approx(np.mean(each), rel=1e-12)
+    assert task_objective(task)(x)[0] == pytest.approx(np.mean(each), rel=1e-12)
 
 
 # ---------------------------------------------------------------------------- reference f*

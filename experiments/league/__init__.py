@@ -1,10 +1,14 @@
-"""The optimizer league: ``python -m experiments.league`` (``runner``), its records
-(``results``), its report (``report``) and the optimizers behind one interface
-(``optimizers``).
+"""The optimizer league: ``python -m experiments.league`` (``runner``, the command line), its
+runs (``jobs``), its records (``results``), its report (``report``), the optimizers behind one
+interface (``optimizers``) and the frozen suites (``suite``, ``scorecard``, ``suite_cli``).
 
-The runner's public names are re-exported here (``from experiments.league import Job,
-run_league``), imported on first use, so that ``import experiments.league.optimizers`` still
-needs only numpy (the BBOB benchmark's environment has no MuJoCo).
+The modules import downward only: ``optimizers``, ``external``, ``results`` and ``report`` at
+the bottom, then ``jobs``, ``suite``, ``scorecard``, ``suite_cli`` and ``runner`` on top.
+
+The public names of the runs and of the command line are re-exported here (``from
+experiments.league import Job, run_league``), imported on first use, so that ``import
+experiments.league.optimizers`` still needs only numpy (the BBOB benchmark's environment has no
+MuJoCo).
 """
 
 from __future__ import annotations
@@ -13,19 +17,19 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from experiments.league.runner import (
+    from experiments.league.jobs import (
         DEFAULT_OPTIMIZERS,
         LEAGUE_TASKS,
         Job,
         LeagueBusyError,
         league_lock,
-        main,
         make_jobs,
         ray_job,
         run_job,
         run_league,
         stale_keys,
     )
+    from experiments.league.runner import main
 
 __all__ = [
     "DEFAULT_OPTIMIZERS",
@@ -41,11 +45,14 @@ __all__ = [
     "stale_keys",
 ]
 
+#: The module each re-exported name lives in.
+_HOME = {**dict.fromkeys(__all__, "experiments.league.jobs"), "main": "experiments.league.runner"}
+
 
 def __getattr__(name: str) -> Any:
-    """The runner's public names, imported on first use (PEP 562)."""
-    if name in __all__:
-        return getattr(importlib.import_module("experiments.league.runner"), name)
+    """The public names of ``jobs`` and ``runner``, imported on first use (PEP 562)."""
+    if name in _HOME:
+        return getattr(importlib.import_module(_HOME[name]), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

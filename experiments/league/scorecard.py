@@ -32,6 +32,7 @@ from scipy import stats
 
 from experiments.io import write_atomic, write_json
 from experiments.league.report import best_so_far, first_hit
+from experiments.league.suite import Suite, suite_hash, targets
 
 __all__ = [
     "ALL",
@@ -135,7 +136,7 @@ def _latest(records: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
 
 def build_record(
     records: Sequence[Mapping[str, Any]],
-    suite: Any,
+    suite: Suite,
     f_star: Mapping[str, float],
     *,
     tasks: Sequence[str],
@@ -171,7 +172,7 @@ def build_record(
     scores: dict[str, dict[str, list[float]]] = {t: {} for t in tasks}
     hits: dict[str, dict[str, list[list[int | None]]]] = {t: {} for t in tasks}
     for t in tasks:
-        goals = suite_targets(f_star[t], suite)
+        goals = targets(f_star[t], suite).tolist()
         for o in optimizers:
             rs = runs.get((t, o))
             if not rs:
@@ -207,7 +208,7 @@ def build_record(
             table[scope][o] = row
     return {
         "suite": suite.version,
-        "suite_hash": _hash(suite),
+        "suite_hash": suite_hash(suite),
         "command": command,
         "quick_look": list(quick_look),
         "tasks": list(tasks),
@@ -230,18 +231,6 @@ def build_record(
         "hits": hits,
         "stats": table,
     }
-
-
-def suite_targets(f_star: float, suite: Any) -> list[float]:
-    from experiments.league.suite import targets
-
-    return targets(f_star, suite).tolist()
-
-
-def _hash(suite: Any) -> str:
-    from experiments.league.suite import suite_hash
-
-    return suite_hash(suite)
 
 
 # -- the page ------------------------------------------------------------------------------------

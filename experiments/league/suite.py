@@ -17,8 +17,8 @@ league's results file) and writes the tracked record ``docs/suite_v1/reference.j
         --runs docs/suite_v1/reference --record docs/suite_v1/reference.json
 
 The ranked runs and the scorecard are ``python -m experiments.league --suite v1 --out DIR``
-(``experiments.league.runner``); a new method is ``--optimizer MODULE:NAME``
-(``experiments.league.external``).
+(``experiments.league.suite_cli``); a new method is ``--optimizer MODULE:NAME``
+(``experiments.league.external``). The runs themselves are ``experiments.league.jobs``'.
 """
 
 from __future__ import annotations
@@ -36,6 +36,10 @@ from typing import Any
 import numpy as np
 
 from controllers.exceptions import Impedance2RError, InvalidParameterError, UnknownNameError
+from envs import evaluate, get_task
+from experiments.io import write_json
+from experiments.league.jobs import Job, LeagueBusyError, run_league, task_objective
+from experiments.league.results import RESULTS_NAME, ResultsFile
 
 __all__ = [
     "SUITES",
@@ -240,8 +244,6 @@ class WallsTask(DerivedTask):
 
     def objective(self, x: np.ndarray, threads: int | None = None) -> np.ndarray:
         """Mean f_obj of a batch (N, d) over the walls (+inf where any wall's is)."""
-        from envs import evaluate
-
         runs = [
             evaluate(
                 x,
@@ -258,8 +260,6 @@ class WallsTask(DerivedTask):
 
 def suite_tasks(suite: Suite, names: Sequence[str] | None = None) -> dict[str, Any]:
     """The task objects the league runs, by suite task name (all, or ``names``)."""
-    from envs import get_task
-
     out: dict[str, Any] = {}
     for st in suite.tasks if names is None else [suite.task(n) for n in names]:
         base = get_task(st.task)
@@ -277,7 +277,7 @@ def suite_jobs(
     tasks: Sequence[str] | None = None,
     seeds: int | None = None,
     evals: int | None = None,
-) -> list[Any]:
+) -> list[Job]:
     """The suite's ranked runs (league ``Job``s), or a quick look with fewer of them.
 
     Args:
@@ -291,8 +291,6 @@ def suite_jobs(
         UnknownNameError: a task not in the suite.
         InvalidParameterError: seeds or evals below 1.
     """
-    from experiments.league.runner import Job
-
     names = list(tasks) if tasks is not None else list(suite.task_names)
     for n in names:
         suite.task(n)
@@ -310,10 +308,8 @@ class ReferenceMissingError(Impedance2RError, FileNotFoundError):
     """A suite's reference record (f* per task) does not exist yet, or is another suite's."""
 
 
-def reference_jobs(suite: Suite, tasks: Sequence[str] | None = None) -> list[Any]:
+def reference_jobs(suite: Suite, tasks: Sequence[str] | None = None) -> list[Job]:
     """The long runs whose best f_obj is each task's f*: disjoint seeds, 10x the budget."""
-    from experiments.league.runner import Job
-
     clash = set(suite.reference_seeds) & set(range(suite.seeds))
     if clash:  # a frozen suite cannot get here; a new version might
         raise InvalidParameterError(
@@ -402,8 +398,6 @@ def load_reference(
         )
     f_star = {name: float(t["f_star"]) for name, t in rec["tasks"].items()}
     if verify:
-        from experiments.league.runner import task_objective
-
         for name, task in suite_tasks(suite, list(verify)).items():
             entry = rec["tasks"].get(name)
             if entry is None:
@@ -451,10 +445,6 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(asdict(suite), indent=1))
         print(f"sha256 {suite_hash(suite)}")
         return 0
-    from experiments.io import write_json
-    from experiments.league.results import RESULTS_NAME, ResultsFile
-    from experiments.league.runner import LeagueBusyError, run_league
-
     names = [n.strip() for n in args.tasks.split(",") if n.strip()] if args.tasks else None
     try:
         jobs = reference_jobs(suite, names)

@@ -19,8 +19,10 @@ from pathlib import Path
 from controllers.exceptions import InvalidParameterError, UnknownNameError
 from experiments.io import discard_output_dir, prepare_output_dir
 from experiments.league.external import load_optimizer
+from experiments.league.jobs import LeagueBusyError, run_league, stale_keys
 from experiments.league.optimizers import OPTIMIZERS
 from experiments.league.results import RESULTS_NAME, ResultsFile
+from experiments.league.scorecard import build_record, write_scorecard
 from experiments.league.suite import (
     ReferenceMissingError,
     get_suite,
@@ -85,8 +87,6 @@ def suite_main(args: argparse.Namespace, parser: argparse.ArgumentParser, argv: 
             print(f"league: no baselines record {baselines_path}: the suite's published runs "
                   "are not there yet (or pass --baselines)", file=sys.stderr)  # fmt: skip
             return 1
-        from experiments.league.runner import stale_keys
-
         published = [r for r in ResultsFile(baselines_path).records()
                      if r["optimizer"] in suite.optimizers and r["task"] in tasks]  # fmt: skip
         latest = {(r["task"], r["optimizer"], r["seed"], r["evals"]): r for r in published}
@@ -103,8 +103,6 @@ def suite_main(args: argparse.Namespace, parser: argparse.ArgumentParser, argv: 
         created = prepare_output_dir(args.out)
     except ValueError as err:
         parser.error(f"--out {args.out}: {err}")
-    from experiments.league.runner import LeagueBusyError, run_league
-
     jobs = suite_jobs(suite, optimizers=optimizers, tasks=tasks, seeds=seeds, evals=evals)
     try:
         records = run_league(
@@ -143,8 +141,6 @@ def suite_main(args: argparse.Namespace, parser: argparse.ArgumentParser, argv: 
         ranked = optimizers
     if suite.baseline not in ranked:
         quick.append(f"no `{suite.baseline}` runs: no probability of improvement")
-    from experiments.league.scorecard import build_record, write_scorecard
-
     command = "python -m experiments.league " + " ".join(sys.argv[1:] if argv is None else argv)
     try:
         record = build_record(records, suite, f_star, tasks=tasks, optimizers=ranked,

@@ -17,7 +17,7 @@ The constraints are the two terms, so c(x) <= 1 exactly when x meets both: a run
 c <= 1 is a point that holds the band, and a law "can meet it" when any run found one. A law
 none of whose runs did "did not within the budget": no proof that no such point exists.
 
-The runs are the league's (``experiments.league.runner.run_league``: one JSON line per run in
+The runs are the league's (``experiments.league.jobs.run_league``: one JSON line per run in
 ``OUT/results.jsonl``, resumable, Ray or in-process); the record ``OUT/band_search.json`` and
 its page ``OUT/band_search.md`` are generated from it (``--page`` rewrites them alone).
 """
@@ -242,9 +242,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point; returns the exit status."""
     from envs import get_task
+    from experiments.league.jobs import Job, LeagueBusyError, run_league
     from experiments.league.optimizers import OPTIMIZERS
     from experiments.league.results import RESULTS_NAME, ResultsFile
-    from experiments.league.runner import Job, LeagueBusyError, run_league
 
     parser = build_parser()
     args = parser.parse_args(argv)
