@@ -264,27 +264,27 @@ def test_tasks_speed_section_is_its_record():
         assert c["bare"] == c["controlled"] > r["steps"] // 3, r
 
 
-def test_env_speed_section_states_its_record_s_command_and_rounds():
+def test_env_speed_section_is_its_record():
+    bench = _benchmark("env_speed")
     record = json.loads((DOCS / "env_speed.json").read_text())
     page = (ROOT / "benchmarks" / "README.md").read_text()
+    assert bench.with_section(page, record) == page
+    # The hand-written prose around the block states no measured figure (the block does).
     section = page.split("## Environment speed", 1)[1].split("\n## ", 1)[0]
-    assert f"\n{record['command']}\n" in section
-    words = _words(section)
-    assert f"for {record['seconds']:g} s, round by round ({record['repeats']} rounds" in words
-    assert record["header"] in section
-    for r in record["rows"]:  # the printed table is the record's
-        assert (
-            f"{r['env']:16s} {r['kind']:14s} {r['num_envs']:4d} {r['env_steps_per_s']:12,.0f} "
-            f"{r['physics_steps_per_s']:16,.0f}"
-        ) in section
-    for key, value in record["ratios"].items():
-        if key.startswith("native_over_"):
-            other, n = key.removeprefix("native_over_").split("_N")
-            line = next(x for x in section.splitlines() if x.startswith(f"N={n}: "))
-            assert f"native / {other} = {value:.1f}x" in line, key
-    ceiling = record["ratios"]["physics_ceiling_over_single"]
-    assert f"= {ceiling:.1f}x the single env" in section
-    assert f"({ceiling:.1f}x in this run)" in words
+    prose = section.split(bench.BEGIN, 1)[0] + section.split(bench.END, 1)[1]
+    measured = re.findall(r"\b\d[\d,.]*\s*(?:x|%|us|µs|s|k|steps/s)\b", prose)
+    assert not measured, measured
+    # The physics limit steps the controlled motion: its open-loop replay follows every
+    # controlled episode and touches the wall in the same steps.
+    limit = record["limit"]
+    assert limit["replay_max_sensordata_gap"] <= 1e-9, limit
+    assert limit["replay_max_qpos_gap"] <= 1e-9, limit
+    assert limit["episodes_with_other_contact"] == 0, limit
+    assert set(limit["by_size"]) == {str(n) for n in record["sizes"]}
+    for n, size in limit["by_size"].items():
+        c = size["steps_in_contact"]
+        assert c["replay"] == c["controlled"] > int(n) * limit["steps"] // 3, (n, c)
+    assert record["task"] == "wide" and 64 in record["sizes"]  # the configuration
 
 
 def test_tasks_benchmark_s_limit_replays_the_controlled_motion():
