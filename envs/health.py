@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import contextlib
 import threading
 import warnings
-from collections.abc import Iterator
 
 import mujoco
 import numpy as np
@@ -73,31 +71,42 @@ _quiet_depth = 0
 _saved_config: mujoco.MjLogConfig | None = None
 
 
-@contextlib.contextmanager
-def quiet_mujoco() -> Iterator[None]:
+class _Quiet:
+    """The context manager of ``quiet_mujoco`` (a class: entered on every env step)."""
+
+    __slots__ = ()
+
+    def __enter__(self) -> None:
+        global _quiet_depth, _saved_config
+        with _quiet_lock:
+            if _quiet_depth == 0:
+                _saved_config = mujoco.MjLogConfig.get()
+                quiet = mujoco.MjLogConfig.get()
+                quiet.logto_console = False
+                quiet.logto_file = False
+                quiet.set()
+            _quiet_depth += 1
+
+    def __exit__(self, *exc: object) -> None:
+        global _quiet_depth, _saved_config
+        with _quiet_lock:
+            _quiet_depth -= 1
+            if _quiet_depth == 0 and _saved_config is not None:
+                _saved_config.set()
+                _saved_config = None
+
+
+_QUIET = _Quiet()
+
+
+def quiet_mujoco() -> _Quiet:
     """Turns MuJoCo's own warning output (stderr and ``MUJOCO_LOG.TXT``) off inside the block.
 
     The warnings still count in ``MjData.warning``; callers report them with
     ``report_warnings``. Reference counted: nested or concurrent blocks (threads) restore the
     user's log configuration once, when the last one exits.
     """
-    global _quiet_depth, _saved_config
-    with _quiet_lock:
-        if _quiet_depth == 0:
-            _saved_config = mujoco.MjLogConfig.get()
-            quiet = mujoco.MjLogConfig.get()
-            quiet.logto_console = False
-            quiet.logto_file = False
-            quiet.set()
-        _quiet_depth += 1
-    try:
-        yield
-    finally:
-        with _quiet_lock:
-            _quiet_depth -= 1
-            if _quiet_depth == 0 and _saved_config is not None:
-                _saved_config.set()
-                _saved_config = None
+    return _QUIET
 
 
 def warning_counts(data: mujoco.MjData) -> np.ndarray:

@@ -14,19 +14,18 @@ Gymnasium 1.x no longer loads entry-point plugins, so registration happens on im
 
 The entry point is a string, so registering imports neither the env module nor any renderer.
 
-The time limit follows the env's own scenario and ``frame_skip``: ``make_env`` (the entry
-point) wraps every env in a ``TimeLimit`` of ``episode_steps(scenario, frame_skip)`` steps,
-so an episode ends on the env step that reaches t_end (with ``info["metrics"]``; a
-``frame_skip`` that does not divide the episode makes that last step reach past t_end, where
-the reward is 0) whatever ``frame_skip`` or scenario ``gym.make`` was given;
-``max_episode_steps=`` can end it earlier, not later. The vector entry point does the same
-(``envs.vector_env.TASK_END``).
+The time limit follows the env's own scenario and ``frame_skip``: the entry point,
+``envs.impedance2r_env.make_env``, wraps every env in a ``TimeLimit`` of
+``episode_steps(scenario, frame_skip)`` steps, so an episode ends on the env step that
+reaches t_end (with ``info["metrics"]``; a ``frame_skip`` that does not divide the episode
+makes that last step reach past t_end, where the reward is 0) whatever ``frame_skip`` or
+scenario ``gym.make`` was given; ``max_episode_steps=`` can end it earlier, not later. The
+vector entry point does the same (``envs.vector_env.TASK_END``).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import gymnasium as gym
 
@@ -36,7 +35,7 @@ from envs.scenario import Scenario
 from envs.tasks import TASKS
 
 ENV_ID = "Impedance2R-v0"
-ENTRY_POINT = "envs.registration:make_env"
+ENTRY_POINT = "envs.impedance2r_env:make_env"
 #: ``gym.make_vec(..., vectorization_mode="vector_entry_point")``: the native vector env.
 VECTOR_ENTRY_POINT = "envs.vector_env:make_vector_env"
 #: The env's default number of physics steps per env step (1 kHz physics, 100 Hz actions).
@@ -69,19 +68,6 @@ def check_frame_skip(frame_skip: object, scenario: Scenario) -> int:
             f"({dec}, {2 * dec}, {3 * dec}, ...: an action starts at a control update)",
         )
     return fs
-
-
-def make_env(**kwargs: Any) -> gym.Env:
-    """``gym.make``'s entry point: ``Impedance2REnv(**kwargs)`` in a ``TimeLimit`` of its episode.
-
-    The limit is ``episode_steps(env.scenario, env.frame_skip)``: the env step that reaches
-    t_end truncates, whatever ``frame_skip`` or scenario was given (``gym.make``'s own
-    ``max_episode_steps=`` adds an outer limit, which can only end an episode earlier).
-    """
-    from envs.impedance2r_env import Impedance2REnv  # the env imports renderers: keep lazy
-
-    env = Impedance2REnv(**kwargs)
-    return gym.wrappers.TimeLimit(env, env.episode_steps)
 
 
 def task_env_id(task: str) -> str:

@@ -21,7 +21,7 @@ import functools
 import itertools
 import warnings
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import mujoco
 import numpy as np
@@ -29,9 +29,6 @@ from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
 from controllers.exceptions import InvalidParameterError, UnknownNameError
 from envs.scenario import PHASES, Scenario
-
-if TYPE_CHECKING:
-    from envs.impedance2r_env import Impedance2REnv
 
 #: Arrow length per newton of contact force [m/N]: 50 N -> 0.3 m.
 FORCE_SCALE = 0.006
@@ -127,8 +124,27 @@ class Trail:
         return len(self.points)
 
 
+class RenderedEnv(Protocol):
+    """What ``render_frame`` reads of an env (``Impedance2REnv`` has it)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    scenario: Scenario
+    mujoco_renderer: MujocoRenderer | None
+    render_mode: str | None
+    default_camera_config: dict[str, Any]
+    width: int
+    height: int
+    max_geom: int
+    camera_id: int | None
+    camera_name: str | None
+    overlays: bool
+
+    def overlay_state(self) -> dict[str, Any]: ...
+
+
 def render_frame(
-    env: Impedance2REnv, mujoco_env_render: Callable[[], Any]
+    env: RenderedEnv, mujoco_env_render: Callable[[], Any]
 ) -> np.ndarray | tuple[np.ndarray, np.ndarray] | None:
     """One frame of ``env`` in its ``render_mode`` (``MujocoEnv.render`` draws it).
 

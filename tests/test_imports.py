@@ -12,17 +12,6 @@ import pytest
 
 PACKAGES: tuple[str, ...] = ("assets", "envs", "controllers", "bees", "experiments")
 
-#: Circles not yet removed, each as the modules it runs through: a circle among the modules
-#: of one entry is tolerated. Delete an entry once its circle is gone
-#: (``test_known_circles_are_still_there`` fails until then).
-KNOWN_CIRCLES: tuple[frozenset[str], ...] = (
-    # issue 30: removed by the env unification
-    frozenset({"envs.impedance2r_env", "envs.rendering"}),
-    # issue 30: not fixed yet (registration.make_env imports the env inside the function;
-    # the env imports registration's frame-skip helpers)
-    frozenset({"envs.impedance2r_env", "envs.registration"}),
-)
-
 
 @pytest.fixture(scope="module")
 def graph() -> grimp.ImportGraph:
@@ -59,17 +48,9 @@ def _describe(graph: grimp.ImportGraph, circle: tuple[str, ...]) -> str:
 
 
 def test_no_import_circles(graph: grimp.ImportGraph) -> None:
-    """Fails naming each circle outside ``KNOWN_CIRCLES``, in order, with its import lines."""
-    circles = [c for c in _circles(graph) if not any(set(c) <= k for k in KNOWN_CIRCLES)]
+    """Fails naming each circle, in order, with its import lines."""
+    circles = _circles(graph)
     report = "\n".join(_describe(graph, c) for c in circles)
     assert not circles, (
         f"{len(circles)} import circle(s), each module must import downward:\n{report}"
-    )
-
-
-@pytest.mark.parametrize("known", KNOWN_CIRCLES, ids=lambda k: "-".join(sorted(k)))
-def test_known_circles_are_still_there(graph: grimp.ImportGraph, known: frozenset[str]) -> None:
-    """An exception whose circle is gone must go too (it would hide a new circle there)."""
-    assert any(set(c) <= known for c in _circles(graph)), (
-        f"no circle left among {sorted(known)}: delete it from KNOWN_CIRCLES"
     )

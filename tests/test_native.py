@@ -215,10 +215,15 @@ def test_no_callback_is_set_and_other_callbacks_change_nothing():
     mujoco.set_mjcb_control(None)
     np.testing.assert_array_equal(_rewards(vec), vec_before)
     try:
-        mujoco.set_mjcb_control(lambda m, d: None)  # another library's (Python) callback
-        np.testing.assert_array_equal(_rewards(env), env_before)
+        # Another library's Python callback: both envs step on mujoco.batch, which refuses one
+        # with an error naming it (the law never needs it), rather than running it silently.
+        mujoco.set_mjcb_control(lambda m, d: None)
+        for e in (env, vec):
+            with pytest.raises(ValueError, match="mjcb_control is a Python function"):
+                _rewards(e)
     finally:
         mujoco.set_mjcb_control(None)
+    np.testing.assert_array_equal(_rewards(env), env_before)
     assert simulate((25, 3, 0)).f_obj == tr.f_obj
     vec.close()
     env.close()

@@ -1,12 +1,12 @@
 """The native vector env (envs.vector_env) gives the numbers of N separate Impedance2R-v0.
 
-The reference is ``gym.make_vec(..., vectorization_mode="sync")``: a SyncVectorEnv of N
-``gym.make("Impedance2R-v0", **kwargs)`` (so N separate single envs with Gymnasium's wrappers,
+Both are ``envs.core.EnvCore``: the vector env at N = 64, each single env at N = 1. The
+reference is ``gym.make_vec(..., vectorization_mode="sync")``: a SyncVectorEnv of 64
+``gym.make("Impedance2R-v0", **kwargs)`` (64 cores of one env, with Gymnasium's wrappers,
 TimeLimit included), stepped with the same seeds and the same random float32 actions through
 several autoresets. Observations, rewards, terminations, truncations and the info arrays (with
-their ``_key`` masks, ``metrics`` at episode ends) must be bit-identical: both run the same
-compiled law inside the same ``mj_step`` on the same model, and the vector env's arithmetic
-outside MuJoCo (force filter, Eq. 12 sums, observation) runs in the single env's order.
+their ``_key`` masks, ``metrics`` at episode ends) must be bit-identical: env i of 64 gives the
+bits of an env alone, whatever its position in the batch and whatever the others do.
 """
 
 from __future__ import annotations
@@ -101,10 +101,10 @@ def differences(a, b, path: str = "") -> list[str]:
                 for i, (x, y) in enumerate(zip(a, b, strict=True))
                 for d in differences(x, y, f"{path}[{i}]")
             ]
-        if EXACT or a.dtype.kind != "f":
-            same = np.array_equal(a, b)
+        if EXACT or a.dtype.kind != "f":  # NaN (a metric never reached) equals NaN
+            same = np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
         else:
-            same = np.allclose(a, b, rtol=1e-12, atol=1e-12)
+            same = np.allclose(a, b, rtol=1e-12, atol=1e-12, equal_nan=True)
         return [] if same else [f"{path}: max |diff| {np.max(np.abs(a - b.astype(a.dtype)))}"]
     return [] if a == b else [f"{path}: {a!r} vs {b!r}"]
 
@@ -178,7 +178,19 @@ CASES = {
     "python-law-offset": dict(
         scenario=SHORT, max_episode_steps=30, controller="test_py_pd", action_mode="offset"
     ),
+    # the feedforward ablation runs natively too (the plugin's feedforward modes)
+    "feedforward-bias": dict(scenario=SHORT, max_episode_steps=25, feedforward="bias"),
+    "feedforward-desired": dict(scenario=SHORT, max_episode_steps=25, feedforward="desired"),
 }
+
+
+SLOW_CASES = (
+    "python-law",
+    "python-law-offset",
+    "randomized-gains",
+    "randomized-torque-test",
+    "admittance-phased-stable",
+)
 
 
 @pytest.mark.filterwarnings("ignore::controllers.exceptions.MuJoCoWarning")  # diverges on purpose
@@ -186,7 +198,9 @@ CASES = {
 def test_same_numbers_as_separate_single_envs(name):
     kwargs = dict(CASES[name])
     episode = kwargs["max_episode_steps"]
-    stats = run_both(4, 2 * episode + 5, **kwargs)
+    # N = 64 against 64 envs of N = 1; the slowest cases (a Python law, a wall compiled per
+    # reset, the admittance's matrix exponentials per action) at N = 16
+    stats = run_both(16 if name in SLOW_CASES else 64, 2 * episode + 5, **kwargs)
     assert np.all(stats["ends"] >= 2), stats  # several autoresets in every env
     if name == "paper-to-t_end":
         assert stats["metrics"] >= 4  # info["metrics"] at t_end, per env
@@ -257,13 +271,13 @@ def test_nan_action_names_the_env_and_leaves_the_others_untouched():
     actions = rng.uniform(-1, 1, (3, 64, 3)).astype(np.float32)
     vec.step(actions[0])
     twin.step(actions[0])
-    state = vec.unwrapped._batch.state.copy()
+    state = vec.unwrapped._core.batch.state.copy()
     bad = actions[1].copy()
     bad[7, 1] = np.nan
     with pytest.raises(InvalidParameterError, match=r"actions\[7\].*env 7 of 64") as err:
         vec.step(bad)
     assert err.value.field == "actions[7]"
-    np.testing.assert_array_equal(vec.unwrapped._batch.state, state)  # nobody stepped
+    np.testing.assert_array_equal(vec.unwrapped._core.batch.state, state)  # nobody stepped
     with pytest.raises(InvalidParameterError, match="shape"):
         vec.step(actions[1][:, :2])
     # the others go on exactly as if the bad call never happened
@@ -336,23 +350,6 @@ def test_render_draws_the_envs_asked_for_as_single_envs_do():
     assert frames[0].std() > 0
     native.close()
     sync.close()
-
-
-def test_feedforward_ablation_falls_back_to_sync():
-    vec = gym.make_vec(
-        ENV_ID,
-        num_envs=2,
-        vectorization_mode="vector_entry_point",
-        scenario=SHORT,
-        feedforward="bias",
-    )
-    assert isinstance(vec, gym.vector.SyncVectorEnv)
-    assert vec.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
-    vec.reset(seed=0)
-    vec.step(vec.action_space.sample())
-    vec.close()
-    with pytest.raises(InvalidParameterError, match="feedforward"):
-        Impedance2RVectorEnv(2, scenario=SHORT, feedforward="bias")
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,839 @@
+"""The semantics of ``Impedance2R-v0``, once, with a batch dimension: N episodes on one batch.
+
+``EnvCore`` is the one implementation of the env's reset, step, reward, observation, info and
+episode metrics. It runs N simulations of the scenario's model on one persistent
+``mujoco.batch.Batch``; every env's law is the engine plugin (``controllers.native``) inside each
+``mj_step``, and one ``rollout(frame_skip)`` call steps every env, so Python runs once per env
+step for the whole batch, never once per physics step per env. Everything outside MuJoCo (the
+force sensor, Eq. 12's sums, the observation) is array arithmetic over the batch, in an order
+that does not depend on N or on an env's position, so env i of N gives the bits of an env alone.
+
+Two front ends serve it:
+
+- ``envs.impedance2r_env.Impedance2REnv``, the single env: N = 1, a ``MujocoEnv`` whose
+  ``data`` mirrors the batch's simulation after every call (rendering, ``env.data``);
+- ``envs.vector_env.Impedance2RVectorEnv``, the native vector env: N envs, Gymnasium's
+  autoreset, the info arrays with their masks, checkpoints.
+
+``EnvConfig`` holds the checked constructor arguments both share (``EnvConfig.from_arguments``,
+the arguments of ``Impedance2REnv``).
+
+An unstable simulation behaves as in one ``MjData``: MuJoCo resets it and ``mj_step`` goes on;
+``Batch.rollout`` stops a simulation whose warnings rise, so such an env is stepped on to the end
+of its frame. The reward sums run left to right over the physics steps of an env step (as the
+single env's sum of a list in CPython 3.11 did).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from assets import ARM_XML
+from controllers import native
+from controllers.exceptions import InvalidParameterError
+from controllers.feedforward import check_feedforward
+from controllers.gains import ImpedanceGains
+from controllers.laws import Law
+from controllers.paper import PAPER_OPTIMUM
+from envs import engine
+from envs.actions import FLOAT_ARGUMENTS, Bounds, as_scenario, check_arguments
+from envs.health import (
+    CHECK_EVERY,
+    MAX_JOINT_SPEED,
+    divergence,
+    healthy,
+    quiet_mujoco,
+    report_warnings,
+)
+from envs.metrics import contact_metrics
+from envs.model import sensor_slice
+from envs.objective import ForceSensor
+from envs.registration import check_frame_skip, episode_steps
+from envs.scenario import Scenario
+from envs.tasks import Task, get_task
+
+__all__ = [
+    "ACTION_MODES",
+    "OBJECTIVE_WINDOWS",
+    "OBSERVATION_NAMES",
+    "RENDER_MODES",
+    "REWARD_TERMS",
+    "EnvConfig",
+    "EnvCore",
+    "StepResult",
+]
+
+ACTION_MODES: tuple[str, ...] = ("gains", "offset", "torque")
+OBJECTIVE_WINDOWS: tuple[str, ...] = ("contact", "episode")
+RENDER_MODES: tuple[str, ...] = ("human", "rgb_array", "depth_array", "rgbd_tuple")
+#: Names of the observation entries, in order (table in docs/env.md).
+OBSERVATION_NAMES: tuple[str, ...] = (
+    *("q1", "q2", "qdot1", "qdot2", "x", "y", "xdot", "ydot"),
+    *("x_d", "y_d", "xdot_d", "ydot_d", "fn", "f_d", "time", "phase", "in_contact"),
+    *("integral_x", "integral_y", "fn_sensor"),
+)
+#: The terms of the reward, in the order they are added (``info`` holds each).
+REWARD_TERMS: tuple[str, ...] = (
+    "reward_position",
+    "reward_force",
+    "reward_force_limit",
+    "reward_divergence",
+)
+
+_STAGE_NONE = mujoco.mjtStage.mjSTAGE_NONE
+_STAGE_POS = mujoco.mjtStage.mjSTAGE_POS
+_TIME = mujoco.mjtState.mjSTATE_TIME
+_WARNINGS = [
+    int(w)
+    for w in (
+        mujoco.mjtWarning.mjWARN_BADQPOS,
+        mujoco.mjtWarning.mjWARN_BADQVEL,
+        mujoco.mjtWarning.mjWARN_BADQACC,
+        mujoco.mjtWarning.mjWARN_BADCTRL,
+    )
+]
+_RECORD = ("sensordata", _TIME)
+_MODES = {"gains": native.MODE_LAW, "offset": native.MODE_OFFSET, "torque": native.MODE_TORQUE}
+
+#: MjData's part of mjSTATE_INTEGRATION (the state mj_step advances from; the rest is derived).
+STATE_FIELDS: tuple[str, ...] = (
+    "time", "qpos", "qvel", "act", "history", "qacc_warmstart", "ctrl", "qfrc_applied",
+    "xfrc_applied", "eq_active", "mocap_pos", "mocap_quat", "userdata", "plugin_state",
+)  # fmt: skip
+#: The per-env episode arrays of ``EnvCore`` (with the physics, all a checkpoint needs).
+EPISODE_ARRAYS: tuple[str, ...] = (
+    "physics_step", "contact_step", "fs_value", "fn_last", "found_last", "fn_sensor_last",
+    "episode_seed", "tip", "jac", "rec_fn", "rec_contact", "rec_x",
+)  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class EnvConfig:
+    """The checked arguments of ``Impedance2R-v0`` that its semantics depend on.
+
+    Built by ``from_arguments`` from ``Impedance2REnv``'s keyword arguments (the render ones are
+    checked there too, and kept for the models' offscreen buffer).
+    """
+
+    task: Task
+    law: Law
+    split: str
+    scenario: Scenario
+    fixed_scenario: bool
+    action_mode: str
+    frame_skip: int
+    feedforward: str
+    fixed_gains: np.ndarray
+    max_offset: float
+    max_torque: float
+    objective_window: str
+    reset_noise_scale: float
+    force_limit: float | None
+    force_limit_penalty: float
+    terminate_on_force_limit: bool
+    divergence_penalty: float
+    xml_path: str | None
+    width: int
+    height: int
+
+    @classmethod
+    def from_arguments(cls, scenario: object, kwargs: Mapping[str, Any]) -> EnvConfig:
+        """The config of ``Impedance2REnv(scenario, **kwargs)`` (every argument given).
+
+        Raises:
+            InvalidParameterError, UnknownNameError: naming the bad argument.
+        """
+        task = kwargs["task"]
+        task = task if isinstance(task, Task) else get_task(task)
+        if kwargs["controller"] is not None:
+            task = task.with_controller(kwargs["controller"])
+        law = task.law
+        split = kwargs["split"]
+        first = as_scenario(scenario, task, split)
+        check_arguments(
+            dict(kwargs),
+            {"action_mode": ACTION_MODES, "objective_window": OBJECTIVE_WINDOWS},
+            (None, *RENDER_MODES),
+        )
+        fixed = kwargs["fixed_gains"]
+        if fixed is None:  # the paper's optimum for its law, the law's x0 otherwise
+            fixed = PAPER_OPTIMUM if law.full_name == "impedance" else law.x0
+        if isinstance(fixed, ImpedanceGains):
+            fixed = fixed.as_array()
+        xml = kwargs["xml_file"]
+        force_limit = kwargs["force_limit"]
+        config = cls(
+            task=task,
+            law=law,
+            split=split,
+            scenario=first,
+            fixed_scenario=scenario is not None or not task.randomized,
+            action_mode=kwargs["action_mode"],
+            frame_skip=int(kwargs["frame_skip"]),
+            feedforward=check_feedforward(kwargs["feedforward"] or task.feedforward),
+            fixed_gains=law.check(fixed, "fixed_gains")[0],
+            **{name: float(kwargs[name]) for name in FLOAT_ARGUMENTS},
+            objective_window=kwargs["objective_window"],
+            force_limit=None if force_limit is None else float(force_limit),
+            terminate_on_force_limit=bool(kwargs["terminate_on_force_limit"]),
+            xml_path=None if xml is None else os.path.abspath(os.fspath(xml)),
+            width=int(kwargs["width"]),
+            height=int(kwargs["height"]),
+        )
+        check_frame_skip(config.frame_skip, first)
+        return config
+
+    @property
+    def bounds(self) -> Bounds:
+        """The task's box of the law's parameters (what a ``"gains"`` action spans)."""
+        return self.task.bounds
+
+    @property
+    def action_dim(self) -> int:
+        """The action's length: the law's dimension for ``"gains"``, 2 otherwise."""
+        return self.law.dim if self.action_mode == "gains" else 2
+
+    @property
+    def episode_steps(self) -> int:
+        """Env steps that cover the first scenario (the ``TimeLimit`` it needs)."""
+        return episode_steps(self.scenario, self.frame_skip)
+
+    def compile(self, scenario: Scenario) -> mujoco.MjModel:
+        """The model of ``scenario``: ``envs.make_model``'s (or ``xml_path``'s) with the engine's
+        plugin and reference, its offscreen buffer at least the image size (as MujocoEnv)."""
+        desired = self.feedforward == "desired"
+        spec = None if self.xml_path is None else mujoco.MjSpec.from_file(self.xml_path)
+        model = engine.make_native_spec(scenario, spec, desired=desired).compile()
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
+        return model
+
+    @property
+    def model_path(self) -> str:
+        """The MJCF the model starts from (``MujocoEnv``'s ``model_path``)."""
+        return str(ARM_XML) if self.xml_path is None else self.xml_path
+
+
+@dataclass
+class StepResult:
+    """What one ``EnvCore.step`` gives beside the new state, one entry per stepped env.
+
+    Attributes:
+        reward: (k,) the reward, the sum of ``terms``.
+        terms: ``REWARD_TERMS`` -> (k,) each term.
+        terminated: (k,) diverged, or over the force limit with ``terminate_on_force_limit``.
+        touched: (k,) whether any physics step of the env step touched the wall.
+        over: (k,) whether Fn exceeded the force limit on any physics step.
+        reasons: (k,) object array of str, why an env diverged ('' if it did not).
+        metrics: env index -> its episode's ``ContactMetrics.to_dict()`` (None if it
+            diverged), for the envs whose episode ends on this step.
+    """
+
+    reward: np.ndarray
+    terms: dict[str, np.ndarray]
+    terminated: np.ndarray
+    touched: np.ndarray
+    over: np.ndarray
+    reasons: np.ndarray
+    metrics: dict[int, dict[str, Any] | None]
+
+
+def layout(model: mujoco.MjModel) -> tuple:
+    """The sizes that fix MjData's layout (models with equal layouts can share a batch)."""
+    return tuple(
+        (name, getattr(model, name))
+        for name in sorted(dir(model))
+        if name.startswith("n") and isinstance(getattr(model, name, None), int)
+    )
+
+
+def _first_step(t: float, dt: float) -> int:
+    """The first physics step s with s * dt >= t (as the clock reads it: exact comparisons)."""
+    s = max(int(np.ceil(t / dt)), 0)
+    while s > 0 and (s - 1) * dt >= t:
+        s -= 1
+    while s * dt < t:
+        s += 1
+    return s
+
+
+def _dof_chain(model: mujoco.MjModel, body: int) -> np.ndarray:
+    """The dofs that move ``body`` (``mj_jac``'s backward pass over the dof ancestors)."""
+    while body and not model.body_dofnum[body]:  # skip fixed bodies
+        body = int(model.body_parentid[body])
+    chain = []
+    i = int(model.body_dofadr[body] + model.body_dofnum[body] - 1) if body else -1
+    while i >= 0:
+        chain.append(i)
+        i = int(model.dof_parentid[i])
+    return np.array(sorted(chain), np.intp)
+
+
+class EnvCore:
+    """N episodes of ``Impedance2R-v0`` on one persistent ``mujoco.batch.Batch``.
+
+    Args:
+        config: the env's checked arguments.
+        num_envs: N.
+        threads: the batch's threads.
+        model: the model of ``config.scenario`` (default: ``config.compile`` of it).
+        caller: what MuJoCo's warnings name as the call that raised them.
+
+    Each env has its own scenario (a randomized task's wall per episode), model (one batch
+    steps them all: ``Batch.set_models``) and episode record; ``ids`` arguments are sorted
+    unique env indices.
+    """
+
+    def __init__(
+        self,
+        config: EnvConfig,
+        num_envs: int,
+        threads: int = 1,
+        model: mujoco.MjModel | None = None,
+        caller: str = "Impedance2RVectorEnv.step",
+    ) -> None:
+        self.config = c = config
+        self.caller = caller
+        self.num_envs = n = int(num_envs)
+        model = c.compile(c.scenario) if model is None else model
+        self.model = model
+        self.dt_phys = float(model.opt.timestep)
+        self.layout = layout(model)
+        self._python_law = c.law.python_force is not None
+        self._mode = _MODES[c.action_mode]
+        lo, hi = np.array(c.bounds, dtype=float).T
+        self._lo, self._span = lo, hi - lo
+        self._pos_col = sensor_slice(model, "tip_pos").start
+        self._contact_col = sensor_slice(model, "wall_contact").start
+        self._site = model.site("tip").id
+        self._site_body = int(model.site_bodyid[self._site])
+        self.batch = b = mujoco.batch.Batch(model, nsim=n, nthread=threads, persistent=True)
+        self._qpos, self._qvel, self._time = b.bind("qpos"), b.bind("qvel"), b.bind("time")
+        self.law_rows = b.bind("plugin_state")[:, native.state_slice(model)]  # a view
+        self._site_xpos = b.bind("site_xpos")
+        self._cdof, self._subtree_com = b.bind("cdof"), b.bind("subtree_com")
+        self._root = int(model.body_rootid[self._site_body])
+        self._chain = _dof_chain(model, self._site_body)
+        fs = c.frame_skip
+        self._sd_out = {
+            "sensordata": np.empty((n, fs, model.nsensordata)),
+            _TIME: np.empty((n, fs, 1)),
+        }
+        self._substeps = np.arange(fs)
+
+        # Per env: its scenario, model, law header and reference (row r of the tables).
+        self.scenarios: list[Scenario] = [c.scenario] * n
+        self.models: list[mujoco.MjModel] = [model] * n
+        self.nmax = nmax = c.scenario.n_steps
+        self._ref = np.zeros((1 if c.fixed_scenario else n, nmax, 5))
+        self._ref_row = np.zeros(n, np.intp) if c.fixed_scenario else np.arange(n)
+        self._headers = np.zeros((n, native.USERDATA_SIZE))
+        self.n_steps = np.zeros(n, np.int64)
+        self._weight = np.zeros(n)
+        self._alpha = np.zeros(n)
+        self._ideal = np.zeros(n, bool)
+        self._init_qpos = np.zeros((n, model.nq))
+        self._phase_steps = np.zeros((2, n), np.int64)  # the first steps of the push, the slide
+        self._obs_ref = np.zeros_like(self._ref[:, :1]).repeat(nmax + 1, axis=1)
+        for i in range(n):
+            self.set_scenario(i, c.scenario, model)
+        # Constant results of a step with nothing to report (never written).
+        self._no_divergence = np.zeros(n, bool)
+        self._no_reasons = np.full(n, "", dtype=object)
+        self._zero_reward = np.zeros(n)
+        self._zero_steps = np.zeros(n, np.int64)
+
+        # Per env: the episode's state. The records have one spare column: the samples of an
+        # env step past the scenario's end land there and are never read.
+        self.physics_step = np.zeros(n, np.int64)
+        self.contact_step = np.full(n, -1, np.int64)  # -1: no contact yet
+        self.fs_value = np.zeros(n)  # the reward's force sensor (envs.objective.ForceSensor)
+        self.fn_last = np.zeros(n)
+        self.found_last = np.zeros(n, bool)
+        self.fn_sensor_last = np.zeros(n)
+        self.episode_seed = np.zeros(n, np.uint64)  # seeds span [0, 2**64)
+        self.tip = np.zeros((n, 2))
+        self.jac = np.zeros((n, 2, 2))
+        self.rec_fn = np.zeros((n, nmax + 1))
+        self.rec_contact = np.zeros((n, nmax + 1), bool)
+        self.rec_x = np.zeros((n, nmax + 1, 2))
+
+    # -- scenarios -------------------------------------------------------------------------------
+    def set_scenario(self, i: int, scenario: Scenario, model: mujoco.MjModel) -> None:
+        """Env ``i`` runs ``scenario`` on ``model`` from its next reset on (the batch's models
+        are set by ``reset``; ``use_models`` sets them now)."""
+        check_frame_skip(self.config.frame_skip, scenario)
+        if float(model.opt.timestep) != self.dt_phys or scenario.n_steps > self.nmax:
+            raise InvalidParameterError(
+                "scenario",
+                scenario,
+                "the timestep and duration of the env's first scenario "
+                "(one batch steps every env on one clock)",
+            )
+        if model is not self.model and layout(model) != self.layout:
+            raise InvalidParameterError(
+                f"scenario of env {i}",
+                scenario,
+                "a model with the layout of the others "
+                "(same bodies, sensors and actuators) to share the batch",
+            )
+        self.scenarios[i], self.models[i] = scenario, model
+        self._headers[i] = engine.header(
+            model, scenario, self.config.law, 0, self._mode, feedforward=self.config.feedforward
+        )
+        ref = scenario.reference()
+        r = self._ref_row[i]
+        self._ref[r, : ref.n] = np.column_stack([ref.x, ref.xdot, ref.force])
+        self._ref[r, ref.n :] = self._ref[r, ref.n - 1]
+        self.n_steps[i] = ref.n
+        self._weight[i] = scenario.position_weight
+        # What the observation shows at step s: x_d, xdot_d, F_d of row min(s, n), the row
+        # past the end at rest (xdot_d = 0) at the last point.
+        obs_ref = self._obs_ref[r]
+        obs_ref[: ref.n] = self._ref[r, : ref.n]
+        obs_ref[ref.n :] = self._ref[r, ref.n - 1]
+        obs_ref[ref.n :, 2:4] = 0.0
+        self._phase_steps[:, i] = [
+            _first_step(scenario.t_contact, self.dt_phys),
+            _first_step(scenario.t_slide_start, self.dt_phys),
+        ]
+        sensor = ForceSensor(self.dt_phys, scenario.force_filter_hz)
+        self._ideal[i] = sensor.alpha is None
+        self._alpha[i] = 0.0 if sensor.alpha is None else sensor.alpha
+        self._all_ideal = bool(self._ideal.all())
+        self._init_qpos[i] = scenario.initial_qpos()
+
+    def use_models(self) -> None:
+        """Steps every env on its own model from now on (``Batch.set_models``)."""
+        if self.config.fixed_scenario:
+            return
+        self.batch.set_models(self.models)
+
+    # -- reset -----------------------------------------------------------------------------------
+    def reset(
+        self, ids: np.ndarray, keys: Sequence[int], rngs: Sequence[np.random.Generator | None]
+    ) -> None:
+        """Starts a new episode of the envs ``ids``: at rest at A (see the env's Starting State).
+
+        ``keys[j]`` is env ``ids[j]``'s episode key: it picks a randomized task's wall
+        (``Task.scenario_for``) and seeds the torque and F/T noise; ``rngs[j]`` draws the
+        ``reset_noise_scale`` noise (qpos, then qvel, as MujocoEnv's ``reset_model``; None: no
+        noise, the single env's state before its first reset).
+        """
+        c = self.config
+        noise = c.reset_noise_scale
+        nq, nv = self.model.nq, self.model.nv
+        qpos, qvel = [], []
+        for i, key, rng in zip(ids.tolist(), keys, rngs, strict=True):
+            self.episode_seed[i] = key
+            if not c.fixed_scenario:
+                scenario = c.task.scenario_for(int(key), c.split)
+                self.set_scenario(i, scenario, c.compile(scenario))
+            q0, v0 = self._init_qpos[i], np.zeros(nv)
+            if noise > 0 and rng is not None:
+                q0 = q0 + rng.uniform(-noise, noise, size=nq)
+                v0 = v0 + rng.uniform(-noise, noise, size=nv)
+            qpos.append(q0)
+            qvel.append(v0)
+        self.use_models()
+        b = self.batch
+        b.reset(ids, stage=_STAGE_NONE)  # mj_resetData
+        self._qpos[ids] = np.array(qpos)
+        self._qvel[ids] = np.array(qvel)
+        b.forward(ids)  # MujocoEnv.set_state: mj_forward (the plugin inert: its row is 0)
+        rows = self._headers[ids].copy()
+        native.set_seed(rows, self.episode_seed[ids])
+        engine.set_params(
+            rows,
+            c.law,
+            np.broadcast_to(c.fixed_gains, (len(ids), c.law.dim)),
+            c.scenario.control_period,
+        )
+        self.law_rows[ids] = rows
+        self.physics_step[ids] = 0
+        self.contact_step[ids] = -1
+        self.fs_value[ids] = 0.0
+        self.fn_last[ids] = 0.0
+        self.found_last[ids] = False
+        self.fn_sensor_last[ids] = 0.0
+        self._kinematics(ids, forward=False)
+
+    def set_qpos_qvel(self, i: int, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Env ``i``'s joints (``MujocoEnv.set_state``: the state, then ``mj_forward``)."""
+        self._qpos[i] = qpos
+        self._qvel[i] = qvel
+        ids = np.array([i])
+        self.batch.forward(ids)
+        self._kinematics(ids, forward=False)
+
+    # -- step ------------------------------------------------------------------------------------
+    def step(self, ids: np.ndarray, actions: np.ndarray) -> StepResult:
+        """One env step of the envs ``ids``: ``frame_skip`` physics steps with the action held.
+
+        ``actions`` are (len(ids), action_dim) float64 in [-1, 1] (the caller checks them).
+        """
+        c = self.config
+        ud, fs, dt = self.law_rows, c.frame_skip, self.dt_phys
+        k = len(ids)
+        every = k == self.num_envs
+        sel = None if every else ids
+        ix = slice(None) if every else ids  # every env: views, not copies
+        if c.action_mode == "gains":
+            gains = self._lo + (actions + 1.0) * 0.5 * self._span
+            block = c.law.native_block(gains, c.scenario.control_period)
+            ud[ix, native.P_BASE : native.P_BASE + block.shape[1]] = block
+        elif c.action_mode == "offset":
+            ud[ix, native.U_OFFX : native.U_OFFY + 1] = actions * c.max_offset
+        else:
+            ud[ix, native.U_EXTRA0 : native.U_EXTRA1 + 1] = actions * c.max_torque
+        step0 = self.physics_step[ix].copy()
+        with quiet_mujoco():  # MuJoCo's warnings: one MuJoCoWarning per step call, counted
+            if self._python_law:
+                sd, warned = self._rollout_python(ids, sel, step0)
+            else:
+                sd, warned = self._rollout(ids, sel, fs, self._sd_out if every else None)
+        if warned.any():
+            report_warnings(warned, self.caller, stacklevel=4)  # the user's call of step
+        step = step0 + fs
+        self.physics_step[ix] = step
+        c_col, p = self._contact_col, self._pos_col
+        found = sd[:, :, c_col] > 0
+        fn = sd[:, :, c_col + 1]
+        if not self._all_ideal:
+            fn = self._filter_force(ix, fn)
+        touched = found.any(axis=1)
+        contact = self.contact_step[ix]
+        new = (contact < 0) & touched
+        if new.any():
+            contact[new] = step0[new] + np.argmax(found[new], axis=1)
+            self.contact_step[ix] = contact
+        self.fn_last[ix] = fn[:, -1]
+        self.found_last[ix] = found[:, -1]
+        self.fn_sensor_last[ix] = ud[ix, native.S_FMEAS]
+        n = self.n_steps[ix]
+        idx = step0[:, None] + self._substeps
+        col = np.minimum(idx, self.nmax)  # past the end: the spare column
+        rows = ids[:, None]
+        x = sd[:, :, p : p + 2]
+        self.rec_fn[rows, col] = fn
+        self.rec_contact[rows, col] = found
+        self.rec_x[rows, col] = x
+
+        # Divergence: a cheap test every env step, the full one every CHECK_EVERY physics steps.
+        expected = step * dt
+        time, qpos, qvel = self._time[ix], self._qpos[ix], self._qvel[ix]
+        check = (
+            (np.abs(time - expected) > 0.5 * dt)
+            | ~(np.abs(qvel) <= MAX_JOINT_SPEED).all(axis=1)
+            | (step // CHECK_EVERY != step0 // CHECK_EVERY)
+        )
+        diverged, reasons = self._no_divergence[:k], self._no_reasons[:k]
+        if check.any():
+            bad = self.batch.warning[ids][:, _WARNINGS, 1].sum(axis=1) > 0
+            diverged = check & (~healthy(time, expected, qvel, qpos) | bad)
+            if diverged.any():
+                reasons = reasons.copy()
+                for r in np.flatnonzero(diverged).tolist():
+                    data = self.batch.get_data(int(ids[r]))
+                    reasons[r] = divergence(data, float(expected[r])) or "simulation unstable"
+
+        # Reward: Eq. 12's integrand over the window (from the first contact, or t = 0).
+        start = self._zero_steps[:k] if c.objective_window == "episode" else contact
+        window = (idx < n[:, None]) & (start[:, None] >= 0) & (idx >= start[:, None])
+        ref = self._ref[self._ref_row[ix][:, None], np.minimum(idx, n[:, None] - 1)]
+        terms = np.empty((2, k, fs))  # each physics step's position and force terms
+        e = ref[:, :, 0:2] - x
+        e *= e
+        np.add(e[:, :, 0], e[:, :, 1], out=terms[0])
+        np.subtract(fn, ref[:, :, 4], out=terms[1])
+        terms[1] *= terms[1]
+        terms[:, ~window] = 0.0  # outside the window (adding zeros changes no sum)
+        sums = terms[:, :, 0].copy()
+        for j in range(1, fs):  # left to right, whatever N (numpy's sum would pair them)
+            sums += terms[:, :, j]
+        some = window.any(axis=1) & ~diverged
+        r_pos = np.where(some, -dt * self._weight[ix] * sums[0], 0.0)
+        r_force = np.where(some, -dt * sums[1], 0.0)
+        over = self._no_divergence[:k]
+        r_limit = self._zero_reward[:k]
+        if c.force_limit is not None:
+            count = np.count_nonzero(fn > c.force_limit, axis=1)
+            r_limit = -c.force_limit_penalty * dt * count
+            over = count > 0
+        r_div = np.where(diverged, -c.divergence_penalty, 0.0)
+        terminated = diverged | (over & c.terminate_on_force_limit)
+
+        if np.isfinite(qpos).all() and np.isfinite(qvel).all():
+            self._kinematics(ids)
+        else:  # a diverged env keeps its last kinematics
+            ok = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
+            if ok.any():
+                self._kinematics(ids[ok])
+        metrics = {}
+        ends = terminated | ((step0 < n) & (n <= step))
+        if ends.any():
+            metrics = {
+                int(ids[r]): None if diverged[r] else self.episode_metrics(int(ids[r]))
+                for r in np.flatnonzero(ends).tolist()
+            }
+        return StepResult(
+            reward=r_pos + r_force + r_limit + r_div,
+            terms=dict(zip(REWARD_TERMS, (r_pos, r_force, r_limit, r_div), strict=True)),
+            terminated=terminated,
+            touched=touched,
+            over=over,
+            reasons=reasons,
+            metrics=metrics,
+        )
+
+    def _filter_force(self, ix: np.ndarray | slice, raw: np.ndarray) -> np.ndarray:
+        """The reward's force sensor (``envs.objective.ForceSensor``), sample after sample."""
+        ideal, alpha = self._ideal[ix], self._alpha[ix]
+        fn = np.empty_like(raw)
+        value = self.fs_value[ix]
+        for j in range(raw.shape[1]):
+            value = np.where(ideal, raw[:, j], value + alpha * (raw[:, j] - value))
+            fn[:, j] = value
+        self.fs_value[ix] = value
+        return fn
+
+    def _rollout_python(
+        self, ids: np.ndarray, sel: np.ndarray | None, step0: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A Python law: per control period a forward (the plugin senses), then python_force."""
+        fs, b, law = self.config.frame_skip, self.batch, self.config.law
+        dec = self.scenarios[int(ids[0])].decimation
+        parts, warned = [], 0
+        j = 0
+        while j < fs:
+            chunk = min(dec - j % dec, fs - j)
+            if j % dec == 0:
+                b.forward(sel)
+                # one call per (scenario, step): envs may differ in both
+                groups: dict[tuple[int, int], list[int]] = {}
+                for r, i in enumerate(ids.tolist()):
+                    groups.setdefault((id(self.scenarios[i]), int(step0[r])), []).append(i)
+                for (_, s), members in groups.items():
+                    rows = np.array(members)
+                    block = self.law_rows[rows]
+                    engine.python_update(block, self.scenarios[members[0]], law, s + j)
+                    self.law_rows[rows] = block
+            sd, w = self._rollout(ids, sel, chunk)
+            parts.append(sd)
+            warned = warned + w
+            j += chunk
+        return np.concatenate(parts, axis=1), warned
+
+    def _rollout(
+        self, ids: np.ndarray, sel: np.ndarray | None, nstep: int, out: dict | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``nstep`` physics steps of the envs ``ids``: their sensordata (k, nstep, nsd) and
+        the warnings MuJoCo counted meanwhile (k, mjNWARNING).
+
+        On an unstable state MuJoCo resets the simulation and ``mj_step`` goes on from there,
+        while ``Batch.rollout`` stops a simulation whose warnings rise: such an env (rare) is
+        stepped on to the end of the frame, as one ``MjData`` would be.
+        """
+        b = self.batch
+        before = b.warning[ids, :, 1]
+        t_start = self._time[ids]
+        got = b.rollout(nstep, record=_RECORD, ids=sel, out=out)
+        sd = got["sensordata"]
+        after = b.warning[ids, :, 1]
+        if (after != before).any():
+            clock = got[_TIME][..., 0]
+            for r in np.flatnonzero((after > before).any(axis=1)).tolist():
+                i = np.array([ids[r]])
+                for _ in range(nstep):
+                    moved = np.flatnonzero(np.diff(np.concatenate([[t_start[r]], clock[r]])))
+                    done = int(moved[-1]) + 1 if moved.size else 0
+                    if done >= nstep:
+                        break
+                    more = b.rollout(nstep - done, record=_RECORD, ids=i)
+                    sd[r, done:] = more["sensordata"][0]
+                    clock[r, done:] = more[_TIME][0, :, 0]
+            after = b.warning[ids, :, 1]
+        # a reset (MuJoCo's own) may lower a counter: count from 0 then
+        return sd, np.where(after >= before, after - before, after)
+
+    def _kinematics(self, ids: np.ndarray, forward: bool = True) -> None:
+        """Tip position and Jacobian at the current qpos (``forward``: compute the position
+        stage first, which the next ``mj_step`` then continues from).
+
+        The Jacobian is ``mj_jac``'s arithmetic on the bound ``cdof`` and ``subtree_com``
+        (cdof_lin + cdof_ang x (point - com) per dof of the tip's chain): the bits of
+        ``mj_jacSite`` (tests/test_core.py), without a call per simulation.
+        """
+        sel = None if len(ids) == self.num_envs else ids
+        if forward:
+            self.batch.forward(sel, stage=_STAGE_POS)
+        ix = slice(None) if sel is None else ids
+        point = self._site_xpos[ix, self._site]
+        off = (point - self._subtree_com[ix, self._root])[:, None, :]
+        cdof = self._cdof[ix][:, self._chain]  # (k, dofs, 6)
+        jac = np.zeros((len(ids), 2, self.model.nv))
+        jac[:, 0, self._chain] = cdof[:, :, 3] + (
+            cdof[:, :, 1] * off[..., 2] - cdof[:, :, 2] * off[..., 1]
+        )
+        jac[:, 1, self._chain] = cdof[:, :, 4] + (
+            cdof[:, :, 2] * off[..., 0] - cdof[:, :, 0] * off[..., 2]
+        )
+        self.jac[ix] = jac[:, :, :2]
+        self.tip[ix] = point[:, :2]
+
+    # -- what the envs show ----------------------------------------------------------------------
+    def episode_metrics(self, i: int) -> dict[str, Any]:
+        """``envs.metrics.contact_metrics`` of env ``i``'s samples so far, as a dict."""
+        k = int(min(self.physics_step[i], self.n_steps[i]))
+        s = self.scenarios[i]
+        ref = s.reference()
+        t1 = None if self.contact_step[i] < 0 else int(self.contact_step[i]) * self.dt_phys
+        return contact_metrics(
+            self.rec_fn[i, :k],
+            self.rec_contact[i, :k],
+            self.rec_x[i, :k],
+            ref.x[:k],
+            ref.force[:k],
+            s,
+            t1,
+        ).to_dict()
+
+    def gains(self, ids: np.ndarray | slice = slice(None)) -> np.ndarray:
+        """The law's parameter vectors in force, (k, law.dim) float64 (a copy)."""
+        p = native.P_BASE
+        return self.law_rows[ids, p : p + self.config.law.dim].copy()
+
+    def integral(self, ids: np.ndarray | slice = slice(None)) -> np.ndarray:
+        """The law's integral of the tracking error [m s], (k, 2) (a copy)."""
+        return self.law_rows[ids, native.S_INT0 : native.S_INT1 + 1].copy()
+
+    def offset(self, ids: np.ndarray | slice = slice(None)) -> np.ndarray:
+        """The x_d shift of the offset mode in force [m], (k, 2) (zero in the other modes)."""
+        rows = self.law_rows[ids, native.U_OFFX : native.U_OFFY + 1]
+        return rows.copy() if self.config.action_mode == "offset" else np.zeros_like(rows)
+
+    def phase(self, step: np.ndarray, ids: np.ndarray | slice) -> np.ndarray:
+        """The scenario phase (0 approach, 1 push, 2 slide) at physics step ``step``."""
+        first = self._phase_steps[:, ids]
+        return (step >= first[0]).astype(np.int64) + (step >= first[1])
+
+    def observations(self) -> np.ndarray:
+        """Every env's observation, (N, 20): ``OBSERVATION_NAMES`` (non-finite entries 0)."""
+        step = self.physics_step
+        target = self._obs_ref[self._ref_row, np.minimum(step, self.n_steps)]
+        qvel = self._qvel
+        obs = np.empty((self.num_envs, 20))
+        obs[:, 0:2] = self._qpos
+        obs[:, 2:4] = qvel
+        obs[:, 4:6] = self.tip
+        obs[:, 6:8] = self.jac[:, :, 0] * qvel[:, 0:1] + self.jac[:, :, 1] * qvel[:, 1:2]
+        obs[:, 8:12] = target[:, 0:4]
+        obs[:, 12] = self.fn_last
+        obs[:, 13] = target[:, 4]
+        obs[:, 14] = self._time
+        obs[:, 15] = self.phase(step, slice(None))
+        obs[:, 16] = self.found_last
+        obs[:, 17:19] = self.law_rows[:, native.S_INT0 : native.S_INT1 + 1]
+        obs[:, 19] = self.fn_sensor_last
+        if not np.isfinite(obs).all():  # a diverged env: its last state is not a number
+            obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
+        return obs
+
+    def infos(self, ids: np.ndarray, result: StepResult | None) -> dict[str, np.ndarray]:
+        """The info entries of the envs ``ids`` as (k, ...) arrays (``result`` None: a reset's).
+
+        ``reward_*`` (``REWARD_TERMS``), ``fn``, ``f_d``, ``gains``, ``fn_sensor``, ``phase``,
+        ``time``, ``in_contact``, ``in_window``, ``force_limit_exceeded``, ``diverged``,
+        ``reason`` (object array of str), and ``offset`` or ``torque`` in those modes; the
+        episode's ``metrics`` are ``result.metrics``.
+        """
+        k = len(ids)
+        ix = slice(None) if k == self.num_envs else ids
+        step = self.physics_step[ix]
+        last = np.maximum(step - 1, 0)
+        ud = self.law_rows[ix]
+        contact = self.contact_step[ix]
+        if result is None:
+            zeros, no = self._zero_reward[:k], self._no_divergence[:k]
+            terms, touched, over, reasons = dict.fromkeys(REWARD_TERMS, zeros), no, no, None
+        else:
+            terms, touched, over, reasons = (
+                result.terms,
+                result.touched,
+                result.over,
+                result.reasons,
+            )
+        out: dict[str, np.ndarray] = dict(terms)
+        p = native.P_BASE
+        out["fn"] = self.fn_last[ix].copy()
+        out["f_d"] = self._obs_ref[self._ref_row[ix], np.minimum(last, self.n_steps[ix]), 4]
+        out["gains"] = ud[:, p : p + self.config.law.dim].copy()
+        out["fn_sensor"] = self.fn_sensor_last[ix].copy()
+        out["phase"] = self.phase(last, ix)
+        out["time"] = self._time[ix].copy()
+        out["in_contact"] = touched
+        out["in_window"] = (contact >= 0) & (contact < step)
+        out["force_limit_exceeded"] = over
+        if reasons is None:
+            out["diverged"], out["reason"] = self._no_divergence[:k], self._no_reasons[:k]
+        else:
+            out["diverged"], out["reason"] = reasons != "", reasons
+        if self.config.action_mode == "offset":
+            out["offset"] = ud[:, native.U_OFFX : native.U_OFFY + 1].copy()
+        elif self.config.action_mode == "torque":
+            out["torque"] = ud[:, native.U_EXTRA0 : native.U_EXTRA1 + 1].copy()
+        return out
+
+    # -- checkpoints -----------------------------------------------------------------------------
+    def get_state(self) -> dict[str, Any]:
+        """Everything the envs' next steps depend on, as plain arrays (picklable): MuJoCo's
+        integration state of each simulation (the law's row in plugin_state included), each
+        env's wall and its episode record. Not kept: MuJoCo's warning counters (an env with a
+        warning is ended at its next health check)."""
+        return {
+            "num_envs": self.num_envs,
+            "layout": self.layout,
+            "physics": {f: self.batch.bind(f).copy() for f in STATE_FIELDS},
+            "episode": {a: getattr(self, a).copy() for a in EPISODE_ARRAYS},
+            "scenarios": None if self.config.fixed_scenario else list(self.scenarios),
+        }
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Continues from ``get_state()`` of a core built with the same arguments.
+
+        Raises:
+            InvalidParameterError: for a state of another number of envs or model layout.
+        """
+        if state.get("num_envs") != self.num_envs or state.get("layout") != self.layout:
+            raise InvalidParameterError(
+                "state",
+                f"num_envs {state.get('num_envs')}",
+                f"the state of {self.num_envs} env(s) on this env's model",
+            )
+        if state["scenarios"] is not None:
+            for i, scenario in enumerate(state["scenarios"]):
+                self.set_scenario(i, scenario, self.config.compile(scenario))
+            self.use_models()
+        for f, value in state["physics"].items():
+            self.batch.bind(f)[:] = value
+        for a, value in state["episode"].items():
+            getattr(self, a)[:] = value
+
+    def copy_env(self, source: EnvCore, i: int, j: int = 0) -> None:
+        """Env ``j`` of this core becomes an exact copy of env ``i`` of ``source`` (same
+        arguments and model layout): its scenario, physics and episode."""
+        if not self.config.fixed_scenario and source.scenarios[i] is not self.scenarios[j]:
+            self.set_scenario(j, source.scenarios[i], source.models[i])
+            self.use_models()
+        for f in STATE_FIELDS:
+            self.batch.bind(f)[j] = source.batch.bind(f)[i]
+        for a in EPISODE_ARRAYS:
+            getattr(self, a)[j] = getattr(source, a)[i]
+        self.batch.forward(np.array([j]), stage=_STAGE_POS)  # its kinematics, for a frame
