@@ -5,7 +5,8 @@ the mujoco wheel in the build environment (``[build-system].requires`` pins it t
 version), so no import or first use ever invokes a compiler. The library links libmujoco by
 its soname (no rpath): it resolves MuJoCo's symbols from the libmujoco that ``import mujoco``
 has already loaded. Beside it goes a manifest (MuJoCo version, size and SHA-256 of the library,
-SHA-256 of ``laws.c``) that ``controllers.native`` checks before loading the library.
+SHA-256 of its sources: ``laws.c`` and ``env_step.c``, the env's per-step arithmetic) that
+``controllers.native`` checks before loading the library.
 """
 
 from __future__ import annotations
@@ -62,7 +63,10 @@ class BuildPlugin(build_ext):
             "mujoco": version,
             "size": len(blob),
             "sha256": hashlib.sha256(blob).hexdigest(),
-            "source_sha256": hashlib.sha256(Path(ext.sources[0]).read_bytes()).hexdigest(),
+            # of every source in order (laws.c, then env_step.c): a change to either is stale
+            "source_sha256": hashlib.sha256(
+                b"".join(Path(src).read_bytes() for src in ext.sources)
+            ).hexdigest(),
         }
         (target.parent / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
 
@@ -83,7 +87,7 @@ setup(
     ext_modules=[
         Extension(
             EXT_NAME,
-            sources=["controllers/native/laws.c"],
+            sources=["controllers/native/laws.c", "controllers/native/env_step.c"],
             # The flags the laws were always compiled with (bit-identical numbers); no FMA
             # contraction, so the arithmetic is the C source's on any compiler.
             extra_compile_args=[

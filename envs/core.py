@@ -26,6 +26,7 @@ single env's sum of a list in CPython 3.11 did).
 
 from __future__ import annotations
 
+import ctypes
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -48,7 +49,6 @@ from envs.health import (
     CHECK_EVERY,
     MAX_JOINT_SPEED,
     divergence,
-    healthy,
     quiet_mujoco,
     report_warnings,
 )
@@ -100,6 +100,7 @@ _WARNINGS = [
     )
 ]
 _RECORD = ("sensordata", _TIME)
+_CTRL = int(mujoco.mjtState.mjSTATE_CTRL)  # Batch.rollout's default control_spec
 _MODES = {"gains": native.MODE_LAW, "offset": native.MODE_OFFSET, "torque": native.MODE_TORQUE}
 
 #: MjData's part of mjSTATE_INTEGRATION (the state mj_step advances from; the rest is derived).
@@ -231,6 +232,7 @@ class StepResult:
         terminated: (k,) diverged, or over the force limit with ``terminate_on_force_limit``.
         touched: (k,) whether any physics step of the env step touched the wall.
         over: (k,) whether Fn exceeded the force limit on any physics step.
+        diverged: (k,) whether the env diverged.
         reasons: (k,) object array of str, why an env diverged ('' if it did not).
         metrics: env index -> its episode's ``ContactMetrics.to_dict()`` (None if it
             diverged), for the envs whose episode ends on this step.
@@ -241,6 +243,7 @@ class StepResult:
     terminated: np.ndarray
     touched: np.ndarray
     over: np.ndarray
+    diverged: np.ndarray
     reasons: np.ndarray
     metrics: dict[int, dict[str, Any] | None]
 
@@ -252,6 +255,13 @@ def layout(model: mujoco.MjModel) -> tuple:
         for name in sorted(dir(model))
         if name.startswith("n") and isinstance(getattr(model, name, None), int)
     )
+
+
+def _address(arr: np.ndarray) -> int:
+    """The address of a C-contiguous array's data, for ``env_step.c``."""
+    if not arr.flags.c_contiguous:
+        raise AssertionError("a C-contiguous array is needed")
+    return arr.ctypes.data
 
 
 def _first_step(t: float, dt: float) -> int:
@@ -326,7 +336,10 @@ class EnvCore:
             "sensordata": np.empty((n, fs, model.nsensordata)),
             _TIME: np.empty((n, fs, 1)),
         }
-        self._substeps = np.arange(fs)
+        self._records = [
+            ("sensordata", 0, self._sd_out["sensordata"]),
+            (None, int(_TIME), self._sd_out[_TIME]),
+        ]  # Batch.rollout's records of these buffers (its dtypes and shapes for frame_skip steps)
 
         # Per env: its scenario, model, law header and reference (row r of the tables).
         self.scenarios: list[Scenario] = [c.scenario] * n
@@ -364,6 +377,23 @@ class EnvCore:
         self.rec_fn = np.zeros((n, nmax + 1))
         self.rec_contact = np.zeros((n, nmax + 1), bool)
         self.rec_x = np.zeros((n, nmax + 1, 2))
+        # The compiled per-step arithmetic reads and writes these arrays in place.
+        self._lib = native.library()
+        self._ids = np.zeros(n, np.int64)  # the envs of a call, then the frame's outputs
+        self._fn = np.zeros((n, fs))
+        self._terms = np.zeros((3, n))  # r_pos, r_force, r_limit
+        # touched, over, check, healthy, finite state, end of the episode's grid
+        self._flags = np.zeros((6, n), bool)
+        self._ids_ptr, self._sd_ptr = _address(self._ids), _address(self._sd_out["sensordata"])
+        self._out_ptrs = (
+            _address(self._fn),
+            _address(self._flags[0]),
+            *(_address(t) for t in self._terms),
+            *(_address(f) for f in self._flags[1:]),
+        )
+        self._layout = native.EnvLayout()
+        self._layout_ref = ctypes.byref(self._layout)
+        self._bind_layout()
 
     # -- scenarios -------------------------------------------------------------------------------
     def set_scenario(self, i: int, scenario: Scenario, model: mujoco.MjModel) -> None:
@@ -407,7 +437,6 @@ class EnvCore:
         sensor = ForceSensor(self.dt_phys, scenario.force_filter_hz)
         self._ideal[i] = sensor.alpha is None
         self._alpha[i] = 0.0 if sensor.alpha is None else sensor.alpha
-        self._all_ideal = bool(self._ideal.all())
         self._init_qpos[i] = scenario.initial_qpos()
 
     def use_models(self) -> None:
@@ -415,6 +444,49 @@ class EnvCore:
         if self.config.fixed_scenario:
             return
         self.batch.set_models(self.models)
+        self._bind_layout()
+
+    def _bind_layout(self) -> None:
+        """``env_step.c``'s view of this core: its arrays' addresses, strides and constants."""
+        c, m, L = self.config, self.model, self._layout
+        cols = (
+            ("nmax", self.nmax), ("fs", c.frame_skip), ("nsd", m.nsensordata),
+            ("c_col", self._contact_col), ("p_col", self._pos_col), ("nq", m.nq), ("nv", m.nv),
+            ("check_every", CHECK_EVERY), ("episode_window", c.objective_window == "episode"),
+            ("has_limit", c.force_limit is not None), ("site", self._site), ("root", self._root),
+            ("nchain", len(self._chain)), ("s_fmeas", native.S_FMEAS),
+            ("s_int0", native.S_INT0), ("nenv", self.num_envs),
+            ("dt", self.dt_phys), ("max_speed", MAX_JOINT_SPEED),
+            ("force_limit", c.force_limit or 0.0),
+            ("limit_scale", -c.force_limit_penalty * self.dt_phys),
+        )  # fmt: skip
+        for name, value in cols:
+            setattr(L, name, value)
+        if len(self._chain) > len(L.chain):
+            raise InvalidParameterError("xml_file", c.xml_path, "a tip moved by at most 8 dofs")
+        L.chain[: len(self._chain)] = self._chain.tolist()
+        own = (
+            "physics_step:step", "n_steps", "contact_step:contact", "_ref_row:ref_row",
+            "_phase_steps:phase_steps", "fs_value", "_alpha:alpha", "_weight:weight", "fn_last",
+            "fn_sensor_last", "tip", "jac", "_ideal:ideal", "found_last", "_ref:ref",
+            "_obs_ref:obs_ref", "rec_fn", "rec_x", "rec_contact",
+        )  # fmt: skip
+        for entry in own:
+            attr, _, field = entry.partition(":")
+            arr = getattr(self, attr)
+            if not arr.flags.c_contiguous or (arr.dtype.itemsize != 8 and arr.dtype != bool):
+                raise AssertionError(f"EnvCore.{attr}: not a contiguous 8-byte or bool array")
+            setattr(L, field or attr, arr.ctypes.data)
+        bound = (
+            ("time", self._time), ("qpos", self._qpos), ("qvel", self._qvel),
+            ("law", self.law_rows), ("site_xpos", self._site_xpos),
+            ("subtree_com", self._subtree_com), ("cdof", self._cdof),
+        )  # fmt: skip
+        for name, arr in bound:  # rows of doubles, each row contiguous within
+            if arr.dtype != np.float64 or (arr.ndim > 1 and arr.strides[-1] != 8):
+                raise AssertionError(f"the batch's {name}: not rows of contiguous doubles")
+            setattr(L, name, arr.ctypes.data)
+            setattr(L, f"{name}_s", arr.strides[0] // 8)
 
     # -- reset -----------------------------------------------------------------------------------
     def reset(
@@ -478,9 +550,16 @@ class EnvCore:
         """One env step of the envs ``ids``: ``frame_skip`` physics steps with the action held.
 
         ``actions`` are (len(ids), action_dim) float64 in [-1, 1] (the caller checks them).
+        What follows the rollout is ``env_step.c``'s ``impedance2r_env_frame``, per env of the
+        call: the reward's force sensor (``envs.objective.ForceSensor``) on each physics
+        step's normal force, the first contact, the episode record (one sample per physics
+        step, the state before it, as ``simulate``'s), Eq. 12's integrand summed left to right
+        over the steps in the objective window (from the first contact, or t = 0), the force
+        limit, the cheap health test (clock, joint speed, every ``CHECK_EVERY`` physics steps)
+        and ``envs.health.healthy``'s full one.
         """
         c = self.config
-        ud, fs, dt = self.law_rows, c.frame_skip, self.dt_phys
+        ud, fs = self.law_rows, c.frame_skip
         k = len(ids)
         every = k == self.num_envs
         sel = None if every else ids
@@ -493,91 +572,41 @@ class EnvCore:
             ud[ix, native.U_OFFX : native.U_OFFY + 1] = actions * c.max_offset
         else:
             ud[ix, native.U_EXTRA0 : native.U_EXTRA1 + 1] = actions * c.max_torque
-        step0 = self.physics_step[ix].copy()
         with quiet_mujoco():  # MuJoCo's warnings: one MuJoCoWarning per step call, counted
             if self._python_law:
-                sd, warned = self._rollout_python(ids, sel, step0)
+                sd, warned = self._rollout_python(ids, sel, self.physics_step[ix].copy())
             else:
                 sd, warned = self._rollout(ids, sel, fs, self._sd_out if every else None)
-        if warned.any():
+        if warned is not None:
             report_warnings(warned, self.caller, stacklevel=4)  # the user's call of step
-        step = step0 + fs
-        self.physics_step[ix] = step
-        c_col, p = self._contact_col, self._pos_col
-        found = sd[:, :, c_col] > 0
-        fn = sd[:, :, c_col + 1]
-        if not self._all_ideal:
-            fn = self._filter_force(ix, fn)
-        touched = found.any(axis=1)
-        contact = self.contact_step[ix]
-        new = (contact < 0) & touched
-        if new.any():
-            contact[new] = step0[new] + np.argmax(found[new], axis=1)
-            self.contact_step[ix] = contact
-        self.fn_last[ix] = fn[:, -1]
-        self.found_last[ix] = found[:, -1]
-        self.fn_sensor_last[ix] = ud[ix, native.S_FMEAS]
-        n = self.n_steps[ix]
-        idx = step0[:, None] + self._substeps
-        col = np.minimum(idx, self.nmax)  # past the end: the spare column
-        rows = ids[:, None]
-        x = sd[:, :, p : p + 2]
-        self.rec_fn[rows, col] = fn
-        self.rec_contact[rows, col] = found
-        self.rec_x[rows, col] = x
+        self._ids[:k] = ids
+        sd_ptr = self._sd_ptr if sd is self._sd_out["sensordata"] else _address(sd)
+        self._lib.impedance2r_env_frame(self._layout_ref, k, self._ids_ptr, sd_ptr, *self._out_ptrs)
+        r_pos, r_force, r_limit = self._terms[:, :k].copy()
+        touched, over, check, healthy, finite, grid_end = self._flags[:, :k].copy()
 
-        # Divergence: a cheap test every env step, the full one every CHECK_EVERY physics steps.
-        expected = step * dt
-        time, qpos, qvel = self._time[ix], self._qpos[ix], self._qvel[ix]
-        check = (
-            (np.abs(time - expected) > 0.5 * dt)
-            | ~(np.abs(qvel) <= MAX_JOINT_SPEED).all(axis=1)
-            | (step // CHECK_EVERY != step0 // CHECK_EVERY)
-        )
         diverged, reasons = self._no_divergence[:k], self._no_reasons[:k]
+        r_div = self._zero_reward[:k]
         if check.any():
             bad = self.batch.warning[ids][:, _WARNINGS, 1].sum(axis=1) > 0
-            diverged = check & (~healthy(time, expected, qvel, qpos) | bad)
+            diverged = check & (~healthy | bad)
             if diverged.any():
                 reasons = reasons.copy()
+                step = self.physics_step[ix]
                 for r in np.flatnonzero(diverged).tolist():
                     data = self.batch.get_data(int(ids[r]))
-                    reasons[r] = divergence(data, float(expected[r])) or "simulation unstable"
-
-        # Reward: Eq. 12's integrand over the window (from the first contact, or t = 0).
-        start = self._zero_steps[:k] if c.objective_window == "episode" else contact
-        window = (idx < n[:, None]) & (start[:, None] >= 0) & (idx >= start[:, None])
-        ref = self._ref[self._ref_row[ix][:, None], np.minimum(idx, n[:, None] - 1)]
-        terms = np.empty((2, k, fs))  # each physics step's position and force terms
-        e = ref[:, :, 0:2] - x
-        e *= e
-        np.add(e[:, :, 0], e[:, :, 1], out=terms[0])
-        np.subtract(fn, ref[:, :, 4], out=terms[1])
-        terms[1] *= terms[1]
-        terms[:, ~window] = 0.0  # outside the window (adding zeros changes no sum)
-        sums = terms[:, :, 0].copy()
-        for j in range(1, fs):  # left to right, whatever N (numpy's sum would pair them)
-            sums += terms[:, :, j]
-        some = window.any(axis=1) & ~diverged
-        r_pos = np.where(some, -dt * self._weight[ix] * sums[0], 0.0)
-        r_force = np.where(some, -dt * sums[1], 0.0)
-        over = self._no_divergence[:k]
-        r_limit = self._zero_reward[:k]
-        if c.force_limit is not None:
-            count = np.count_nonzero(fn > c.force_limit, axis=1)
-            r_limit = -c.force_limit_penalty * dt * count
-            over = count > 0
-        r_div = np.where(diverged, -c.divergence_penalty, 0.0)
+                    expected = float(step[r] * self.dt_phys)
+                    reasons[r] = divergence(data, expected) or "simulation unstable"
+                r_pos[diverged] = r_force[diverged] = 0.0
+                r_div = np.where(diverged, -c.divergence_penalty, 0.0)
         terminated = diverged | (over & c.terminate_on_force_limit)
 
-        if np.isfinite(qpos).all() and np.isfinite(qvel).all():
+        if finite.all():
             self._kinematics(ids)
-        else:  # a diverged env keeps its last kinematics
-            ok = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
-            if ok.any():
-                self._kinematics(ids[ok])
+        elif finite.any():  # a diverged env keeps its last kinematics
+            self._kinematics(ids[finite])
         metrics = {}
-        ends = terminated | ((step0 < n) & (n <= step))
+        ends = terminated | grid_end
         if ends.any():
             metrics = {
                 int(ids[r]): None if diverged[r] else self.episode_metrics(int(ids[r]))
@@ -589,28 +618,19 @@ class EnvCore:
             terminated=terminated,
             touched=touched,
             over=over,
+            diverged=diverged,
             reasons=reasons,
             metrics=metrics,
         )
 
-    def _filter_force(self, ix: np.ndarray | slice, raw: np.ndarray) -> np.ndarray:
-        """The reward's force sensor (``envs.objective.ForceSensor``), sample after sample."""
-        ideal, alpha = self._ideal[ix], self._alpha[ix]
-        fn = np.empty_like(raw)
-        value = self.fs_value[ix]
-        for j in range(raw.shape[1]):
-            value = np.where(ideal, raw[:, j], value + alpha * (raw[:, j] - value))
-            fn[:, j] = value
-        self.fs_value[ix] = value
-        return fn
-
     def _rollout_python(
         self, ids: np.ndarray, sel: np.ndarray | None, step0: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """A Python law: per control period a forward (the plugin senses), then python_force."""
         fs, b, law = self.config.frame_skip, self.batch, self.config.law
         dec = self.scenarios[int(ids[0])].decimation
-        parts, warned = [], 0
+        parts: list[np.ndarray] = []
+        warned: np.ndarray | None = None
         j = 0
         while j < fs:
             chunk = min(dec - j % dec, fs - j)
@@ -627,39 +647,52 @@ class EnvCore:
                     self.law_rows[rows] = block
             sd, w = self._rollout(ids, sel, chunk)
             parts.append(sd)
-            warned = warned + w
+            if w is not None:
+                warned = w if warned is None else warned + w
             j += chunk
         return np.concatenate(parts, axis=1), warned
 
     def _rollout(
         self, ids: np.ndarray, sel: np.ndarray | None, nstep: int, out: dict | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """``nstep`` physics steps of the envs ``ids``: their sensordata (k, nstep, nsd) and
-        the warnings MuJoCo counted meanwhile (k, mjNWARNING).
+        the warnings MuJoCo counted meanwhile (k, mjNWARNING; None: none).
 
         On an unstable state MuJoCo resets the simulation and ``mj_step`` goes on from there,
         while ``Batch.rollout`` stops a simulation whose warnings rise: such an env (rare) is
         stepped on to the end of the frame, as one ``MjData`` would be.
         """
         b = self.batch
-        before = b.warning[ids, :, 1]
+        every = sel is None
+        before = b.warning[:, :, 1].copy() if every else b.warning[ids, :, 1]  # a live view
         t_start = self._time[ids]
-        got = b.rollout(nstep, record=_RECORD, ids=sel, out=out)
+        if out is self._sd_out and sel is None and nstep == self.config.frame_skip:
+            # Batch.rollout's own call on this core's buffers, without its per-call argument
+            # checks (~20 us, half the physics at N = 1); mujoco is pinned (pyproject.toml),
+            # tests/test_core.py checks the fast call against Batch.rollout, and a failure
+            # raises as Batch.rollout would.
+            nfail = b._b.rollout(None, nstep, None, _CTRL, self._records)
+            if nfail:
+                b._check(None, nfail)
+            got = out
+        else:
+            got = b.rollout(nstep, record=_RECORD, ids=sel, out=out)
         sd = got["sensordata"]
+        warned = (b.warning[:, :, 1] if every else b.warning[ids, :, 1]) - before
+        if not warned.any():
+            return sd, None
+        clock = got[_TIME][..., 0]
+        for r in np.flatnonzero((warned > 0).any(axis=1)).tolist():
+            i = np.array([ids[r]])
+            for _ in range(nstep):
+                moved = np.flatnonzero(np.diff(np.concatenate([[t_start[r]], clock[r]])))
+                done = int(moved[-1]) + 1 if moved.size else 0
+                if done >= nstep:
+                    break
+                more = b.rollout(nstep - done, record=_RECORD, ids=i)
+                sd[r, done:] = more["sensordata"][0]
+                clock[r, done:] = more[_TIME][0, :, 0]
         after = b.warning[ids, :, 1]
-        if (after != before).any():
-            clock = got[_TIME][..., 0]
-            for r in np.flatnonzero((after > before).any(axis=1)).tolist():
-                i = np.array([ids[r]])
-                for _ in range(nstep):
-                    moved = np.flatnonzero(np.diff(np.concatenate([[t_start[r]], clock[r]])))
-                    done = int(moved[-1]) + 1 if moved.size else 0
-                    if done >= nstep:
-                        break
-                    more = b.rollout(nstep - done, record=_RECORD, ids=i)
-                    sd[r, done:] = more["sensordata"][0]
-                    clock[r, done:] = more[_TIME][0, :, 0]
-            after = b.warning[ids, :, 1]
         # a reset (MuJoCo's own) may lower a counter: count from 0 then
         return sd, np.where(after >= before, after - before, after)
 
@@ -668,25 +701,13 @@ class EnvCore:
         stage first, which the next ``mj_step`` then continues from).
 
         The Jacobian is ``mj_jac``'s arithmetic on the bound ``cdof`` and ``subtree_com``
-        (cdof_lin + cdof_ang x (point - com) per dof of the tip's chain): the bits of
-        ``mj_jacSite`` (tests/test_core.py), without a call per simulation.
+        (cdof_lin + cdof_ang x (point - com) per dof of the tip's chain,
+        ``impedance2r_env_kinematics``): ``mj_jacSite``'s bits (tests/test_core.py).
         """
-        sel = None if len(ids) == self.num_envs else ids
         if forward:
-            self.batch.forward(sel, stage=_STAGE_POS)
-        ix = slice(None) if sel is None else ids
-        point = self._site_xpos[ix, self._site]
-        off = (point - self._subtree_com[ix, self._root])[:, None, :]
-        cdof = self._cdof[ix][:, self._chain]  # (k, dofs, 6)
-        jac = np.zeros((len(ids), 2, self.model.nv))
-        jac[:, 0, self._chain] = cdof[:, :, 3] + (
-            cdof[:, :, 1] * off[..., 2] - cdof[:, :, 2] * off[..., 1]
-        )
-        jac[:, 1, self._chain] = cdof[:, :, 4] + (
-            cdof[:, :, 2] * off[..., 0] - cdof[:, :, 0] * off[..., 2]
-        )
-        self.jac[ix] = jac[:, :, :2]
-        self.tip[ix] = point[:, :2]
+            self.batch.forward(None if len(ids) == self.num_envs else ids, stage=_STAGE_POS)
+        self._ids[: len(ids)] = ids
+        self._lib.impedance2r_env_kinematics(self._layout_ref, len(ids), self._ids_ptr)
 
     # -- what the envs show ----------------------------------------------------------------------
     def episode_metrics(self, i: int) -> dict[str, Any]:
@@ -725,25 +746,11 @@ class EnvCore:
         return (step >= first[0]).astype(np.int64) + (step >= first[1])
 
     def observations(self) -> np.ndarray:
-        """Every env's observation, (N, 20): ``OBSERVATION_NAMES`` (non-finite entries 0)."""
-        step = self.physics_step
-        target = self._obs_ref[self._ref_row, np.minimum(step, self.n_steps)]
-        qvel = self._qvel
+        """Every env's observation, (N, 20): ``OBSERVATION_NAMES`` (``impedance2r_env_observe``:
+        x_d, xdot_d and F_d of the reference row min(step, n), at rest past the end; the phase
+        of the step; a non-finite entry, a diverged env's, as 0)."""
         obs = np.empty((self.num_envs, 20))
-        obs[:, 0:2] = self._qpos
-        obs[:, 2:4] = qvel
-        obs[:, 4:6] = self.tip
-        obs[:, 6:8] = self.jac[:, :, 0] * qvel[:, 0:1] + self.jac[:, :, 1] * qvel[:, 1:2]
-        obs[:, 8:12] = target[:, 0:4]
-        obs[:, 12] = self.fn_last
-        obs[:, 13] = target[:, 4]
-        obs[:, 14] = self._time
-        obs[:, 15] = self.phase(step, slice(None))
-        obs[:, 16] = self.found_last
-        obs[:, 17:19] = self.law_rows[:, native.S_INT0 : native.S_INT1 + 1]
-        obs[:, 19] = self.fn_sensor_last
-        if not np.isfinite(obs).all():  # a diverged env: its last state is not a number
-            obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
+        self._lib.impedance2r_env_observe(self._layout_ref, obs.ctypes.data)
         return obs
 
     def infos(self, ids: np.ndarray, result: StepResult | None) -> dict[str, np.ndarray]:
@@ -762,14 +769,11 @@ class EnvCore:
         contact = self.contact_step[ix]
         if result is None:
             zeros, no = self._zero_reward[:k], self._no_divergence[:k]
-            terms, touched, over, reasons = dict.fromkeys(REWARD_TERMS, zeros), no, no, None
+            terms, touched, over = dict.fromkeys(REWARD_TERMS, zeros), no, no
+            diverged, reasons = no, self._no_reasons[:k]
         else:
-            terms, touched, over, reasons = (
-                result.terms,
-                result.touched,
-                result.over,
-                result.reasons,
-            )
+            terms, touched, over = result.terms, result.touched, result.over
+            diverged, reasons = result.diverged, result.reasons
         out: dict[str, np.ndarray] = dict(terms)
         p = native.P_BASE
         out["fn"] = self.fn_last[ix].copy()
@@ -781,10 +785,7 @@ class EnvCore:
         out["in_contact"] = touched
         out["in_window"] = (contact >= 0) & (contact < step)
         out["force_limit_exceeded"] = over
-        if reasons is None:
-            out["diverged"], out["reason"] = self._no_divergence[:k], self._no_reasons[:k]
-        else:
-            out["diverged"], out["reason"] = reasons != "", reasons
+        out["diverged"], out["reason"] = diverged, reasons
         if self.config.action_mode == "offset":
             out["offset"] = ud[:, native.U_OFFX : native.U_OFFY + 1].copy()
         elif self.config.action_mode == "torque":
@@ -825,6 +826,7 @@ class EnvCore:
             self.batch.bind(f)[:] = value
         for a, value in state["episode"].items():
             getattr(self, a)[:] = value
+        self._bind_layout()
 
     def copy_env(self, source: EnvCore, i: int, j: int = 0) -> None:
         """Env ``j`` of this core becomes an exact copy of env ``i`` of ``source`` (same

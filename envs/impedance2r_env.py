@@ -235,8 +235,22 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         self._core.use_models()
 
     def _sync_data(self) -> None:
-        """``self.data`` := the core's simulation (state and derived fields, ~5 us)."""
-        self._core.batch.get_data(0, self.data)
+        """``self.data`` is the core's simulation again (copied on its next read)."""
+        self._data_stale = True
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The env's ``MjData``: the core's simulation (state and derived fields), copied on
+        the first read after a ``reset`` or ``step``; write the joints through ``set_state``."""
+        if self.__dict__.get("_data_stale"):
+            self._data_stale = False
+            self._core.batch.get_data(0, self._data)
+        return self._data
+
+    @data.setter
+    def data(self, value: mujoco.MjData) -> None:
+        self._data = value
+        self._data_stale = False
 
     def _set_action_space(self) -> spaces.Box:
         n_act = self.law.dim if self.action_mode == "gains" else 2
@@ -319,7 +333,8 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
             EnvironmentClosedError: after ``close()``.
         """
         self._check_open("step")
-        a = np.clip(finite_vector(action, self.action_space.shape[0], "action"), -1.0, 1.0)
+        a = finite_vector(action, self.action_space.shape[0], "action")
+        a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip's values, at a third of its cost
         result = self._core.step(_ENV, a[None])
         self._sync_data()
         if self.render_mode is not None:
@@ -337,7 +352,7 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
     def _info(self, result: StepResult | None) -> dict[str, Any]:
         """The core's info entries of this env, as Python scalars (arrays stay arrays)."""
         return {
-            key: value[0] if value.ndim > 1 or value.dtype == object else value[0].item()
+            key: value[0] if value.ndim > 1 or value.dtype == object else value.item()
             for key, value in self._core.infos(_ENV, result).items()
         }
 
@@ -351,6 +366,7 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'.")
             return None
+        self.data.time  # noqa: B018  (a read copies the core's state into the renderer's data)
         return rendering.render_frame(self, super().render)
 
     def close(self) -> None:

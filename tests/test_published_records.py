@@ -397,3 +397,11 @@ def test_rl_left_out_s_budget_and_throughput_shares_are_the_record_s():
     speed = statistics.fmean(of("sac", "steps_per_s")) / statistics.fmean(of("ppo", "steps_per_s"))
     assert budget == pytest.approx(1 / 5, rel=0.1), budget
     assert speed == pytest.approx(1 / 4, rel=0.15), speed
+
+
+def test_single_env_trees_section_is_its_record():
+    bench = _benchmark("single_env_trees")
+    record = json.loads((DOCS / "benchmarks" / "single_env_trees.json").read_text())
+    page = (ROOT / "benchmarks" / "README.md").read_text()
+    assert bench.with_section(page, record) == page
+    assert set(record["rows"]) >= {"paper", "wide", "realistic"}

@@ -30,6 +30,8 @@ from controllers.exceptions import Impedance2RError
 from controllers.validation import check_seed
 
 SOURCE = Path(__file__).with_name("laws.c")
+#: The env's per-step arithmetic (``envs.core``), compiled into the same library.
+ENV_SOURCE = Path(__file__).with_name("env_step.c")
 #: The plugin library ``setup.py`` builds at install, and its manifest.
 LIBRARY = Path(__file__).with_name("libimpedance2r_laws.so")
 MANIFEST = LIBRARY.with_suffix(".json")
@@ -110,8 +112,11 @@ def _check_file() -> None:
     if len(blob) != size or hashlib.sha256(blob).hexdigest() != digest:
         raise _fail(f"{LIBRARY} does not match {MANIFEST.name} (size or SHA-256): it is corrupt")
     source = manifest.get("source_sha256")
-    if SOURCE.is_file() and source != hashlib.sha256(SOURCE.read_bytes()).hexdigest():
-        raise _fail(f"{SOURCE} has changed since {LIBRARY} was built from it")
+    sources = (SOURCE, ENV_SOURCE)
+    if all(p.is_file() for p in sources):
+        digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
+        if source != digest:
+            raise _fail(f"{SOURCE} or {ENV_SOURCE} has changed since {LIBRARY} was built from it")
 
 
 def library() -> ctypes.CDLL:
@@ -137,6 +142,7 @@ def library() -> ctypes.CDLL:
             for name in ("sin", "cos", "log"):
                 fn = getattr(lib, f"impedance2r_{name}")
                 fn.restype, fn.argtypes = ctypes.c_double, [ctypes.c_double]
+            _declare_env_step(lib)
             lib.impedance2r_mujoco_version.restype = ctypes.c_int
             lib.impedance2r_plugin_name.restype = ctypes.c_char_p
             if lib.impedance2r_plugin_name().decode() != PLUGIN:
@@ -151,6 +157,53 @@ def library() -> ctypes.CDLL:
                 raise _fail(f"{LIBRARY} and {SOURCE.parent} disagree on the state layout")
             _lib = lib
         return _lib
+
+
+class EnvLayout(ctypes.Structure):
+    """``env_layout`` of ``env_step.c``, field for field: what ``envs.core.EnvCore``'s arrays
+    are and where (pointers as integers, strides in doubles)."""
+
+    _fields_ = [
+        *(
+            (name, ctypes.c_int64)
+            for name in (
+                "nmax", "fs", "nsd", "c_col", "p_col", "nq", "nv", "check_every",
+                "episode_window", "has_limit", "site", "root", "nchain",
+            )
+        ),
+        ("chain", ctypes.c_int64 * 8),
+        ("s_fmeas", ctypes.c_int64),
+        ("s_int0", ctypes.c_int64),
+        *((name, ctypes.c_double) for name in ("dt", "max_speed", "force_limit", "limit_scale")),
+        *(
+            (name, ctypes.c_void_p)
+            for name in (
+                "step", "n_steps", "contact", "ref_row", "phase_steps",
+                "fs_value", "alpha", "weight", "fn_last", "fn_sensor_last", "tip", "jac",
+                "ideal", "found_last", "ref", "obs_ref", "rec_fn", "rec_x", "rec_contact",
+                "time", "qpos", "qvel", "law", "site_xpos", "subtree_com", "cdof",
+            )
+        ),
+        *(
+            (name, ctypes.c_int64)
+            for name in (
+                "time_s", "qpos_s", "qvel_s", "law_s", "site_xpos_s", "subtree_com_s", "cdof_s",
+                "nenv",
+            )
+        ),
+    ]  # fmt: skip
+
+
+def _declare_env_step(lib: ctypes.CDLL) -> None:
+    """The signatures of ``env_step.c``'s functions (pointers passed as integers)."""
+    layout = ctypes.POINTER(EnvLayout)
+    ptr, i64 = ctypes.c_void_p, ctypes.c_int64
+    lib.impedance2r_env_frame.restype = None
+    lib.impedance2r_env_frame.argtypes = [layout, i64, *(ptr,) * 12]
+    lib.impedance2r_env_kinematics.restype = None
+    lib.impedance2r_env_kinematics.argtypes = [layout, i64, ptr]
+    lib.impedance2r_env_observe.restype = None
+    lib.impedance2r_env_observe.argtypes = [layout, ptr]
 
 
 def library_path() -> Path:

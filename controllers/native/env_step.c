@@ -1,0 +1,202 @@
+/* The per-step arithmetic of Impedance2R-v0's env (envs/core.py, EnvCore), compiled.
+ *
+ * EnvCore steps N simulations on one mujoco.batch; after each rollout of frame_skip physics
+ * steps, these functions do what a step needs outside MuJoCo, for the envs of the call, in one
+ * pass: the reward's force sensor, the first contact, the episode record, Eq. 12's sums over
+ * the objective window, the force limit, the cheap and the full health test (env_frame); the
+ * tip's position and Jacobian from the bound kinematics (env_kinematics); the observation of
+ * every env (env_observe). Every number is computed in the order EnvCore documents, with
+ * + - * / and comparisons only (built with -ffp-contract=off: no FMA), so it does not depend
+ * on N, on an env's position in the batch or on the CPU.
+ *
+ * The layout (which arrays, their strides, the constants) is filled once by EnvCore in a
+ * ctypes Structure that mirrors env_layout field for field.
+ */
+#include <math.h>
+#include <stdint.h>
+
+#define CHAIN_MAX 8
+
+typedef struct {
+  /* sizes and constants */
+  int64_t nmax;   /* the scenario grid's longest episode; the record's spare column */
+  int64_t fs;     /* physics steps per env step */
+  int64_t nsd;    /* sensordata per physics step */
+  int64_t c_col;  /* wall_contact: [c_col] found, [c_col + 1] normal force */
+  int64_t p_col;  /* tip_pos: [p_col], [p_col + 1] */
+  int64_t nq, nv;
+  int64_t check_every;
+  int64_t episode_window; /* 1: the reward window starts at t = 0, 0: at the first contact */
+  int64_t has_limit;
+  int64_t site, root, nchain;
+  int64_t chain[CHAIN_MAX];
+  int64_t s_fmeas, s_int0; /* columns of the law's row */
+  double dt, max_speed, force_limit, limit_scale; /* limit_scale = -penalty * dt */
+  /* per env (index i) */
+  int64_t *step, *n_steps, *contact, *ref_row, *phase_steps; /* phase_steps: (2, N) */
+  double *fs_value, *alpha, *weight, *fn_last, *fn_sensor_last, *tip, *jac;
+  uint8_t *ideal, *found_last;
+  double *ref, *obs_ref; /* (R, nmax, 5), (R, nmax + 1, 5) */
+  double *rec_fn, *rec_x;
+  uint8_t *rec_contact;
+  /* the batch's bound arrays, rows of env i at i * stride (in doubles) */
+  double *time, *qpos, *qvel, *law, *site_xpos, *subtree_com, *cdof;
+  int64_t time_s, qpos_s, qvel_s, law_s, site_xpos_s, subtree_com_s, cdof_s;
+  int64_t nenv;
+} env_layout;
+
+/* The frame of frame_skip physics steps just rolled out, for env ids[r], r < k: sd is
+ * (k, fs, nsd), fn a scratch (k, fs). Writes the env's state (step, contact, force sensor,
+ * last force and contact, the record) and per env of the call: touched, the reward's terms
+ * before divergence, whether the force limit was exceeded, the cheap test's verdict (check),
+ * the full test's (healthy), whether qpos and qvel are finite, and whether the episode's grid
+ * ends in this frame (grid_end). */
+void impedance2r_env_frame(const env_layout* L, int64_t k, const int64_t* ids, const double* sd,
+                           double* fn, uint8_t* touched, double* r_pos, double* r_force,
+                           double* r_limit, uint8_t* over, uint8_t* check, uint8_t* healthy,
+                           uint8_t* finite_state, uint8_t* grid_end) {
+  const int64_t fs = L->fs, nsd = L->nsd, nmax = L->nmax, cols = L->nmax + 1;
+  for (int64_t r = 0; r < k; r++) {
+    const int64_t i = ids[r];
+    const double* s = sd + r * fs * nsd;
+    double* f = fn + r * fs;
+    const int64_t s0 = L->step[i], n = L->n_steps[i];
+    int64_t c = L->contact[i], count = 0;
+    int found = 0, any = 0;
+    double value = L->fs_value[i];
+    const double a = L->alpha[i];
+    for (int64_t j = 0; j < fs; j++) {
+      const double* row = s + j * nsd;
+      const double raw = row[L->c_col + 1];
+      if (L->ideal[i]) {
+        f[j] = raw;
+      } else {
+        value = value + a * (raw - value); /* envs.objective.ForceSensor.step */
+        f[j] = value;
+      }
+      found = row[L->c_col] > 0;
+      any |= found;
+      if (c < 0 && found) c = s0 + j;
+      const int64_t col = s0 + j < nmax ? s0 + j : nmax; /* past the end: the spare column */
+      L->rec_fn[i * cols + col] = f[j];
+      L->rec_contact[i * cols + col] = (uint8_t)found;
+      L->rec_x[2 * (i * cols + col)] = row[L->p_col];
+      L->rec_x[2 * (i * cols + col) + 1] = row[L->p_col + 1];
+      if (L->has_limit && f[j] > L->force_limit) count++;
+    }
+    if (!L->ideal[i]) L->fs_value[i] = value;
+    L->contact[i] = c;
+    L->fn_last[i] = f[fs - 1];
+    L->found_last[i] = (uint8_t)found;
+    L->fn_sensor_last[i] = L->law[i * L->law_s + L->s_fmeas];
+    const int64_t step = s0 + fs;
+    L->step[i] = step;
+    touched[r] = (uint8_t)any;
+
+    /* Eq. 12's integrand over the window, summed left to right (zeros outside it). */
+    const int64_t start = L->episode_window ? 0 : c;
+    const double* ref = L->ref + L->ref_row[i] * nmax * 5;
+    double sp = 0.0, sf = 0.0;
+    int some = 0;
+    for (int64_t j = 0; j < fs; j++) {
+      const int64_t idx = s0 + j;
+      const int window = idx < n && start >= 0 && idx >= start;
+      double tp = 0.0, tf = 0.0;
+      if (window) {
+        const double* rr = ref + (idx < n - 1 ? idx : n - 1) * 5;
+        const double* row = s + j * nsd;
+        double e0 = rr[0] - row[L->p_col], e1 = rr[1] - row[L->p_col + 1];
+        e0 *= e0;
+        e1 *= e1;
+        tp = e0 + e1;
+        const double d = f[j] - rr[4];
+        tf = d * d;
+      }
+      sp = j == 0 ? tp : sp + tp;
+      sf = j == 0 ? tf : sf + tf;
+      some |= window;
+    }
+    const double ndt = -L->dt;
+    r_pos[r] = some ? ndt * L->weight[i] * sp : 0.0;
+    r_force[r] = some ? ndt * sf : 0.0;
+    r_limit[r] = L->has_limit ? L->limit_scale * (double)count : 0.0;
+    over[r] = (uint8_t)(count > 0);
+
+    /* Health: the cheap test every env step, the full one (envs.health.healthy) with it. */
+    const double expected = (double)step * L->dt, t = L->time[i * L->time_s];
+    const double* qv = L->qvel + i * L->qvel_s;
+    const double* qp = L->qpos + i * L->qpos_s;
+    int fast = 1, finite = 1;
+    for (int64_t d = 0; d < L->nv; d++) {
+      fast &= fabs(qv[d]) <= L->max_speed; /* false for NaN */
+      finite &= isfinite(qv[d]) != 0;
+    }
+    for (int64_t d = 0; d < L->nq; d++) finite &= isfinite(qp[d]) != 0;
+    check[r] = (uint8_t)(fabs(t - expected) > 0.5 * L->dt || !fast ||
+                         step / L->check_every != s0 / L->check_every);
+    healthy[r] = (uint8_t)(fabs(t - expected) <= 1e-9 + 1e-9 * expected && finite && fast);
+    finite_state[r] = (uint8_t)finite;
+    grid_end[r] = (uint8_t)(s0 < n && n <= step);
+  }
+}
+
+/* The tip's position and Jacobian of envs ids[r], r < k, from the bound site_xpos,
+ * subtree_com and cdof at their current kinematics: mj_jac's arithmetic
+ * (cdof_lin + cdof_ang x (point - com) per dof of the tip's chain), mj_jacSite's bits. */
+void impedance2r_env_kinematics(const env_layout* L, int64_t k, const int64_t* ids) {
+  for (int64_t r = 0; r < k; r++) {
+    const int64_t i = ids[r];
+    const double* p = L->site_xpos + i * L->site_xpos_s + 3 * L->site;
+    const double* com = L->subtree_com + i * L->subtree_com_s + 3 * L->root;
+    const double off[3] = {p[0] - com[0], p[1] - com[1], p[2] - com[2]};
+    double j[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+    for (int64_t m = 0; m < L->nchain; m++) {
+      const int64_t dof = L->chain[m];
+      if (dof >= 2) continue; /* the observation's Jacobian: the arm's two joints */
+      const double* cd = L->cdof + i * L->cdof_s + 6 * dof;
+      j[0][dof] = cd[3] + (cd[1] * off[2] - cd[2] * off[1]);
+      j[1][dof] = cd[4] + (cd[2] * off[0] - cd[0] * off[2]);
+    }
+    double* out = L->jac + 4 * i;
+    out[0] = j[0][0];
+    out[1] = j[0][1];
+    out[2] = j[1][0];
+    out[3] = j[1][1];
+    L->tip[2 * i] = p[0];
+    L->tip[2 * i + 1] = p[1];
+  }
+}
+
+static double finite_or_zero(double x) { return isfinite(x) ? x : 0.0; }
+
+/* Every env's observation, obs (N, 20): OBSERVATION_NAMES, a non-finite entry as 0. */
+void impedance2r_env_observe(const env_layout* L, double* obs) {
+  const int64_t cols = L->nmax + 1;
+  for (int64_t i = 0; i < L->nenv; i++) {
+    double* o = obs + 20 * i;
+    const double* qp = L->qpos + i * L->qpos_s;
+    const double* qv = L->qvel + i * L->qvel_s;
+    const double* jac = L->jac + 4 * i;
+    const int64_t step = L->step[i], n = L->n_steps[i];
+    const double* target = L->obs_ref + (L->ref_row[i] * cols + (step < n ? step : n)) * 5;
+    const double* law = L->law + i * L->law_s;
+    o[0] = qp[0];
+    o[1] = qp[1];
+    o[2] = qv[0];
+    o[3] = qv[1];
+    o[4] = L->tip[2 * i];
+    o[5] = L->tip[2 * i + 1];
+    o[6] = jac[0] * qv[0] + jac[1] * qv[1];
+    o[7] = jac[2] * qv[0] + jac[3] * qv[1];
+    for (int m = 0; m < 4; m++) o[8 + m] = target[m];
+    o[12] = L->fn_last[i];
+    o[13] = target[4];
+    o[14] = L->time[i * L->time_s];
+    o[15] = (double)((step >= L->phase_steps[i]) + (step >= L->phase_steps[L->nenv + i]));
+    o[16] = (double)L->found_last[i];
+    o[17] = law[L->s_int0];
+    o[18] = law[L->s_int0 + 1];
+    o[19] = L->fn_sensor_last[i];
+    for (int m = 0; m < 20; m++) o[m] = finite_or_zero(o[m]);
+  }
+}
