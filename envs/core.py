@@ -4,14 +4,18 @@
 episode metrics. It runs N simulations of the scenario's model on one persistent
 ``mujoco.batch.Batch``; every env's law is the engine plugin (``controllers.native``) inside each
 ``mj_step``, and one ``rollout(frame_skip)`` call steps every env, so Python runs once per env
-step for the whole batch, never once per physics step per env. Everything outside MuJoCo (the
-force sensor, Eq. 12's sums, the observation) is array arithmetic over the batch, in an order
-that does not depend on N or on an env's position, so env i of N gives the bits of an env alone.
+step for the whole batch, never once per physics step per env. What a step computes outside
+MuJoCo (the reward's force sensor, the first contact, the episode record, Eq. 12's sums over the
+objective window, the force limit, the health tests, the tip's Jacobian and the observation) is
+``controllers/native/env_step.c``, compiled with the laws, called once per step for the envs of
+the call: each env's numbers in a fixed order, with + - * / only, so env i of N gives the bits
+of an env alone, whatever N, its position or the CPU. The info entries and the episode metrics
+(``envs.metrics``) are array code here.
 
 Two front ends serve it:
 
 - ``envs.impedance2r_env.Impedance2REnv``, the single env: N = 1, a ``MujocoEnv`` whose
-  ``data`` mirrors the batch's simulation after every call (rendering, ``env.data``);
+  ``data`` is the batch's simulation, copied on read (rendering, ``env.data``);
 - ``envs.vector_env.Impedance2RVectorEnv``, the native vector env: N envs, Gymnasium's
   autoreset, the info arrays with their masks, checkpoints.
 
@@ -20,8 +24,7 @@ the arguments of ``Impedance2REnv``).
 
 An unstable simulation behaves as in one ``MjData``: MuJoCo resets it and ``mj_step`` goes on;
 ``Batch.rollout`` stops a simulation whose warnings rise, so such an env is stepped on to the end
-of its frame. The reward sums run left to right over the physics steps of an env step (as the
-single env's sum of a list in CPython 3.11 did).
+of its frame.
 """
 
 from __future__ import annotations
