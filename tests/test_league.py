@@ -413,3 +413,29 @@ def test_a_league_task_may_name_its_law():
         make_jobs(["wide@magic"], ["random"], 1, 5)
     with pytest.raises(InvalidParameterError, match="paper"):
         make_jobs(["paper@admittance"], ["random"], 1, 5)  # the new laws have no paper box
+
+
+def test_a_record_of_another_parameter_vector_is_stale_not_an_error():
+    """A law that changed its parameters (issue 27's force_impedance: 5 -> 4) makes its old
+    records another task's: stale, rerun, never evaluated with the wrong dimension."""
+    from envs import get_task
+
+    task = get_task("paper")
+    x = [25.0, 3.0, 1.0]
+    f = float(league.task_objective(task)(np.array([x]))[0])
+    rows = [
+        {"task": "paper", "optimizer": "de", "seed": 0, "evals": 10, "best_f": f, "best_x": x},
+        {"task": "paper", "optimizer": "de", "seed": 1, "evals": 10, "best_f": f + 1, "best_x": x},
+        {
+            "task": "paper",
+            "optimizer": "de",
+            "seed": 2,
+            "evals": 10,
+            "best_f": f,
+            "best_x": [*x, 1.0],
+        },
+    ]
+    assert league.stale_keys(rows, {"paper": task}, threads=1) == {
+        ("paper", "de", 1, 10),
+        ("paper", "de", 2, 10),
+    }

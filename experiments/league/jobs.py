@@ -432,6 +432,11 @@ def stale_keys(
         rows = [r for r in records if r["task"] == name and np.isfinite(r["best_f"])]
         if not rows or name not in tasks:
             continue
+        dim = len(tasks[name].bounds)  # a law that changed its parameters: another task
+        stale.update(_key(r) for r in rows if len(r["best_x"]) != dim)
+        rows = [r for r in rows if len(r["best_x"]) == dim]
+        if not rows:
+            continue
         x = np.array([r["best_x"] for r in rows], dtype=float)
         now = task_objective(tasks[name], threads=threads or os.cpu_count() or 1)(x)
         same = np.isclose(now, [r["best_f"] for r in rows], rtol=1e-9, atol=0.0)
