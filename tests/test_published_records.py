@@ -190,7 +190,12 @@ def test_league_on_the_laws_report_is_its_records():
     from experiments.league.report import table
 
     folder = DOCS / "league_laws"
-    records = [r for _, r in read_jsonl(folder / "results.jsonl")]
+    # a later line of a run replaces an earlier one (the stale runs were rerun), as the league reads
+    latest = {
+        (r["task"], r["optimizer"], r["seed"], r["evals"]): r
+        for _, r in read_jsonl(folder / "results.jsonl")
+    }
+    records = list(latest.values())
     tasks = sorted({r["task"] for r in records}, key=lambda t: t.startswith("wide"))
     optimizers = ["bees", "bees-pypi", "cmaes", "de", "tpe", "random"]
     assert len(records) == len(tasks) * len(optimizers) * 3  # 3 seeds, every cell
@@ -213,15 +218,26 @@ def test_league_page_states_the_realistic_numbers_of_its_record():
     page = _words((DOCS / "league.md").read_text())
     assert printed in (DOCS / "league.md").read_text()
     best, cells = summarise(records)
-    pypi = cells[("realistic", "bees-pypi")]
-    others = [cells[("realistic", o)].median for o in optimizers if o != "bees-pypi"]
+    real = {o: cells[("realistic", o)] for o in optimizers}
     assert f"best known {best['realistic']:.4g}" in page
-    assert f"the best median {pypi.median:.4g}, IQR {pypi.q1:.4g}-{pypi.q3:.4g}" in page
-    assert f"only `bees-pypi` reaches 1 % ({pypi.successes} of {pypi.runs}" in page
-    assert f"medians of {min(others):.2f}-{max(others):.2f}" in page
-    bees = cells[("realistic", "bees")]
-    assert f"on `realistic` ({bees.median:.4g} vs {pypi.median:.4g})" in page
-    walls = [cells[("realistic", o)].wall_s for o in optimizers]
+    hit = [o for o in optimizers if real[o].successes]
+    assert len(hit) == 1, hit  # the page's reading: one optimizer reaches 1 %
+    bees = real[hit[0]]
+    assert f"only `{hit[0]}` reaches 1 % ({bees.successes} of {bees.runs} seeds" in page
+    assert f"after a median {bees.evals_to_target:.0f} evaluations; its median" in page
+    assert f"its median {bees.median:.4g}, IQR {bees.q1:.4g}-{bees.q3:.4g}" in page
+    top = min(optimizers, key=lambda o: real[o].median)
+    top_cell = real[top]
+    assert (
+        f"`{top}` has the best median, {top_cell.median:.4g} "
+        f"(IQR {top_cell.q1:.4g}-{top_cell.q3:.4g}), without reaching 1 %"
+    ) in page
+    rest = [real[o].median for o in optimizers if o not in (hit[0], top)]
+    assert f"the other four end at medians of {min(rest):.2f}-{max(rest):.2f}" in page
+    pair = (real["bees"].successes, real["bees-pypi"].successes)
+    assert f"on `realistic` more successes ({pair[0]} vs {pair[1]})" in page
+    assert f"a worse median ({real['bees'].median:.4g} vs {real['bees-pypi'].median:.4g})" in page
+    walls = [real[o].wall_s for o in optimizers]
     assert f"`realistic` run takes {min(walls):.0f}-{max(walls):.0f} s" in page
 
 
