@@ -757,7 +757,8 @@ class EnvCore:
         return obs
 
     def infos(self, ids: np.ndarray, result: StepResult | None) -> dict[str, np.ndarray]:
-        """The info entries of the envs ``ids`` as (k, ...) arrays (``result`` None: a reset's).
+        """The info entries of the envs ``ids`` as (k, ...) arrays (``result`` None: a reset's),
+        each a new array.
 
         ``reward_*`` (``REWARD_TERMS``), ``fn``, ``f_d``, ``gains``, ``fn_sensor``, ``phase``,
         ``time``, ``in_contact``, ``in_window``, ``force_limit_exceeded``, ``diverged``,
@@ -771,13 +772,15 @@ class EnvCore:
         ud = self.law_rows[ix]
         contact = self.contact_step[ix]
         if result is None:
-            zeros, no = self._zero_reward[:k], self._no_divergence[:k]
-            terms, touched, over = dict.fromkeys(REWARD_TERMS, zeros), no, no
-            diverged, reasons = no, self._no_reasons[:k]
+            no = np.zeros(k, bool)
+            terms = {key: np.zeros(k) for key in REWARD_TERMS}
+            touched, over, diverged, reasons = no, no.copy(), no.copy(), self._no_reasons[:k]
         else:
             terms, touched, over = result.terms, result.touched, result.over
             diverged, reasons = result.diverged, result.reasons
         out: dict[str, np.ndarray] = dict(terms)
+        # every entry its own array (never a constant of the core's): callers may keep them
+        out["reward_divergence"] = out["reward_divergence"].copy()
         p = native.P_BASE
         out["fn"] = self.fn_last[ix].copy()
         out["f_d"] = self._obs_ref[self._ref_row[ix], np.minimum(last, self.n_steps[ix]), 4]
@@ -788,7 +791,7 @@ class EnvCore:
         out["in_contact"] = touched
         out["in_window"] = (contact >= 0) & (contact < step)
         out["force_limit_exceeded"] = over
-        out["diverged"], out["reason"] = diverged, reasons
+        out["diverged"], out["reason"] = diverged.copy(), reasons.copy()
         if self.config.action_mode == "offset":
             out["offset"] = ud[:, native.U_OFFX : native.U_OFFY + 1].copy()
         elif self.config.action_mode == "torque":

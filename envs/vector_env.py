@@ -418,7 +418,7 @@ class Impedance2RVectorEnv(VectorEnv):
                 f"finite numbers (NaN and inf are rejected; env {i} of {n}, "
                 f"{int(bad.sum())} bad in all; no env was stepped)",
             )
-        return np.clip(a, -1.0, 1.0)
+        return np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip's values, at a third of its cost
 
     def _reset_envs(self, ids: np.ndarray, seeds: list[int | None]) -> None:
         """The single env's ``reset`` for the envs ``ids``: each env's generator (seeded by
@@ -439,23 +439,22 @@ class Impedance2RVectorEnv(VectorEnv):
                 self._trails[i].clear()
 
     def _infos(self, ids: np.ndarray, result: StepResult | None) -> dict[str, Any]:
-        """The info arrays SyncVectorEnv builds from the single envs' infos of ``ids``."""
+        """The info arrays SyncVectorEnv builds from the single envs' infos of ``ids``: per key
+        float64, int64, bool or object arrays (None where an env has no entry), each with its
+        own ``_key`` mask."""
         n, k = self.num_envs, len(ids)
-        mask = np.zeros(n, bool)
-        mask[ids] = True
+        entries = self._core.infos(ids, result)
+        masks = np.zeros((len(entries), n), bool)  # one allocation, a row per key
+        masks[:, ids] = True
         out: dict[str, Any] = {}
-        for key, values in self._core.infos(ids, result).items():
-            if values.dtype == object:  # strings: None where an env has no entry
-                arr = np.full(n, None, dtype=object)
+        for mask, (key, values) in zip(masks, entries.items(), strict=True):
+            if k < n:  # the core's arrays are new: the whole-batch case takes them as they are
+                arr = np.full(n, None, object) if values.dtype == object else None
+                if arr is None:
+                    arr = np.zeros((n, *values.shape[1:]), values.dtype)
                 arr[ids] = values
-            elif k == n:
-                arr = np.array(values, dtype=_INFO_DTYPES.get(values.dtype.kind, values.dtype))
-            else:
-                arr = np.zeros(
-                    (n, *values.shape[1:]), _INFO_DTYPES.get(values.dtype.kind, values.dtype)
-                )
-                arr[ids] = values
-            out[key], out[f"_{key}"] = arr, mask.copy()
+                values = arr
+            out[key], out[f"_{key}"] = values, mask
         for i, value in sorted((result.metrics if result is not None else {}).items()):
             out = self._add_info(out, {"metrics": value}, i)
         return out
@@ -473,11 +472,6 @@ class Impedance2RVectorEnv(VectorEnv):
             view._sync_data()
             view._trail = copy.deepcopy(self._trails[i])  # the single env's trail, point for point
         return view
-
-
-#: The dtypes of SyncVectorEnv's info arrays by the kind of the single env's values
-#: (Python floats, ints and bools become float64, int64 and bool arrays).
-_INFO_DTYPES = {"f": np.float64, "i": np.int64, "b": np.bool_}
 
 
 def _merge_infos(a: dict[str, Any], b: dict[str, Any], n: int) -> dict[str, Any]:
