@@ -89,3 +89,16 @@ CPU_DISPATCH_VARS = (
 def cpu_dispatch_env() -> dict[str, str]:
     """This process's ``CPU_DISPATCH_VARS`` that are set, for a subprocess's bare environment."""
     return {k: os.environ[k] for k in CPU_DISPATCH_VARS if k in os.environ}
+
+
+def sigint_as_a_terminal_sends_it() -> None:
+    """``preexec_fn`` of a child that a test interrupts with SIGINT: the default disposition.
+
+    A signal the parent ignores stays ignored across ``exec``, and Python then installs no
+    KeyboardInterrupt handler. A test run started in the background by a non-interactive shell
+    (``pytest ... &``) has SIGINT ignored (POSIX), so without this its children would never see
+    the test's SIGINT and run to the end (seen: the masked-libm suite run so timed out here).
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -12,7 +12,7 @@ from controllers import paper
 from envs import simulate
 from experiments.paper import reproduce as reproduce_paper
 from experiments.paper.figures import FIGURES
-from tests.fs_helpers import BAD_OUT_CASES, bad_out, run_installed
+from tests.fs_helpers import BAD_OUT_CASES, bad_out, run_installed, sigint_as_a_terminal_sends_it
 
 KEYS = (
     "initial",
@@ -201,6 +201,7 @@ def test_ctrl_c_writes_partial_results_and_exits_cleanly(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env=os.environ.copy(),
+        preexec_fn=sigint_as_a_terminal_sends_it,
     )
     ckpt = out / "checkpoint.jsonl"
     deadline = time.monotonic() + 120

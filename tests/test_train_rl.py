@@ -15,7 +15,7 @@ from controllers.paper import PAPER_OPTIMUM
 from envs.impedance2r_env import ACTION_MODES, gains_to_action
 from experiments.rl import train as train_rl
 from experiments.rl.evaluation import constant_policy, run_episodes, summary
-from tests.fs_helpers import BAD_OUT_CASES, bad_out
+from tests.fs_helpers import BAD_OUT_CASES, bad_out, sigint_as_a_terminal_sends_it
 
 pytestmark = pytest.mark.slow  # SB3 and torch: training runs
 
@@ -326,7 +326,13 @@ def test_a_kill_at_a_random_point_then_resume_equals_the_uninterrupted_run(
     cmd = [sys.executable, "-m", "experiments.train_rl", *argv]
     delay = random.Random().uniform(0.0, KILL_WITHIN[algo])
     for _ in range(4):  # a kill that came after the run ended proves nothing: kill sooner
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            cmd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            preexec_fn=sigint_as_a_terminal_sends_it,
+        )
         deadline = time.monotonic() + 120
         while not train_rl.has_checkpoint(out) and proc.poll() is None:
             assert time.monotonic() < deadline
