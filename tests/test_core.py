@@ -8,6 +8,7 @@ that the fast rollout call gives ``Batch.rollout``'s numbers.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
 
@@ -24,31 +25,21 @@ gym.register_envs(envs)
 REFERENCE = json.loads((Path(__file__).parent / "data" / "env_reference.json").read_text())
 
 
-def _episodes(kwargs: dict, steps: int) -> dict:
-    """``tests/data/make_env_reference.py``'s episodes, on this checkout's env."""
-    env = gym.make("Impedance2R-v0", **kwargs)
-    rng = np.random.default_rng(5)
-    obs, _ = env.reset(seed=11)
-    returns, ret, lengths, length, metrics = [], 0.0, [], 0, None
-    for _ in range(steps):
-        action = (rng.uniform(-1, 1, env.action_space.shape) * 0.3).astype(np.float32)
-        obs, reward, terminated, truncated, info = env.step(action)
-        ret += reward
-        length += 1
-        if terminated or truncated:
-            returns.append(ret)
-            lengths.append(length)
-            metrics = metrics or info.get("metrics")
-            ret, length = 0.0, 0
-            obs, _ = env.reset()
-    return {"returns": returns, "lengths": lengths, "partial_return": ret, "final_obs": obs}
+def _generator():
+    """``tests/data/make_env_reference.py`` (not a package module): its ``episodes``."""
+    path = Path(__file__).parent / "data" / "make_env_reference.py"
+    spec = importlib.util.spec_from_file_location("make_env_reference", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.mark.parametrize("name", list(REFERENCE["cases"]))
 def test_episodes_are_the_previous_implementation_s(name):
     """Ideal arms reproduce to ~1e-12 on any CPU: 1e-9 of the previous code's numbers."""
     want = REFERENCE["cases"][name]
-    got = _episodes(want["kwargs"], REFERENCE["steps"])
+    got = _generator().episodes(want["kwargs"])  # the recording's own episodes, run here
+    assert REFERENCE["steps"] == _generator().STEPS
     assert got["lengths"] == want["lengths"]
     np.testing.assert_allclose(got["returns"], want["returns"], rtol=1e-9)
     np.testing.assert_allclose(got["partial_return"], want["partial_return"], rtol=1e-9)
