@@ -364,7 +364,6 @@ class EnvCore:
         self._no_divergence = np.zeros(n, bool)
         self._no_reasons = np.full(n, "", dtype=object)
         self._zero_reward = np.zeros(n)
-        self._zero_steps = np.zeros(n, np.int64)
 
         # Per env: the episode's state. The records have one spare column: the samples of an
         # env step past the scenario's end land there and are never read.
