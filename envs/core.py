@@ -55,7 +55,7 @@ from envs.health import (
     quiet_mujoco,
     report_warnings,
 )
-from envs.metrics import contact_metrics
+from envs.metrics import batch_contact_metrics
 from envs.model import sensor_slice
 from envs.objective import ForceSensor
 from envs.registration import check_frame_skip, episode_steps
@@ -103,6 +103,10 @@ _WARNINGS = [
     )
 ]
 _RECORD = ("sensordata", _TIME)
+#: Episodes per batch_contact_metrics call: its temporaries stay in cache (2x faster than 64).
+_METRICS_CHUNK = 8
+#: The rows of EnvCore._flags (env_step.c's G_* rows).
+_FLAGS = ("check", "healthy", "finite", "grid_end", "stale")
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)  # Batch.rollout's default control_spec
 _MODES = {"gains": native.MODE_LAW, "offset": native.MODE_OFFSET, "torque": native.MODE_TORQUE}
 
@@ -239,6 +243,7 @@ class StepResult:
         reasons: (k,) object array of str, why an env diverged ('' if it did not).
         metrics: env index -> its episode's ``ContactMetrics.to_dict()`` (None if it
             diverged), for the envs whose episode ends on this step.
+        info: the step's info entries (``EnvCore.infos``), each a new array.
     """
 
     reward: np.ndarray
@@ -249,6 +254,7 @@ class StepResult:
     diverged: np.ndarray
     reasons: np.ndarray
     metrics: dict[int, dict[str, Any] | None]
+    info: dict[str, np.ndarray]
 
 
 def layout(model: mujoco.MjModel) -> tuple:
@@ -360,10 +366,8 @@ class EnvCore:
         self._obs_ref = np.zeros_like(self._ref[:, :1]).repeat(nmax + 1, axis=1)
         for i in range(n):
             self.set_scenario(i, c.scenario, model)
-        # Constant results of a step with nothing to report (never written).
-        self._no_divergence = np.zeros(n, bool)
+        # The reasons of a step with no divergence (never written: infos copy it).
         self._no_reasons = np.full(n, "", dtype=object)
-        self._zero_reward = np.zeros(n)
 
         # Per env: the episode's state. The records have one spare column: the samples of an
         # env step past the scenario's end land there and are never read.
@@ -379,20 +383,18 @@ class EnvCore:
         self.rec_fn = np.zeros((n, nmax + 1))
         self.rec_contact = np.zeros((n, nmax + 1), bool)
         self.rec_x = np.zeros((n, nmax + 1, 2))
+        # Per env: its simulation's derived fields are the last mj_step's, the tip kinematics the
+        # plugin's: the position pass at the current state is left to whoever reads them.
+        self.pos_pending = np.zeros(n, bool)
         # The compiled per-step arithmetic reads and writes these arrays in place.
         self._lib = native.library()
         self._ids = np.zeros(n, np.int64)  # the envs of a call, then the frame's outputs
-        self._fn = np.zeros((n, fs))
-        self._terms = np.zeros((3, n))  # r_pos, r_force, r_limit
-        # touched, over, check, healthy, finite state, end of the episode's grid
-        self._flags = np.zeros((6, n), bool)
+        self._fn = np.zeros((n, fs))  # scratch: the reward's force samples
+        self._flags = np.zeros(len(_FLAGS) * n, bool)  # env_step.c's G rows, (5, k) a call
+        self._counts = np.zeros(3, np.int64)  # envs to check, stale, ending
         self._ids_ptr, self._sd_ptr = _address(self._ids), _address(self._sd_out["sensordata"])
-        self._out_ptrs = (
-            _address(self._fn),
-            _address(self._flags[0]),
-            *(_address(t) for t in self._terms),
-            *(_address(f) for f in self._flags[1:]),
-        )
+        self._fn_ptr, self._flags_ptr = _address(self._fn), _address(self._flags)
+        self._counts_ptr = _address(self._counts)
         self._layout = native.EnvLayout()
         self._layout_ref = ctypes.byref(self._layout)
         self._bind_layout()
@@ -420,6 +422,7 @@ class EnvCore:
         self._headers[i] = engine.header(
             model, scenario, self.config.law, 0, self._mode, feedforward=self.config.feedforward
         )
+        self._headers[i, native.U_FRAME] = self.config.frame_skip  # the plugin's kinematics
         ref = scenario.reference()
         r = self._ref_row[i]
         self._ref[r, : ref.n] = np.column_stack([ref.x, ref.xdot, ref.force])
@@ -455,9 +458,11 @@ class EnvCore:
             ("nmax", self.nmax), ("fs", c.frame_skip), ("nsd", m.nsensordata),
             ("c_col", self._contact_col), ("p_col", self._pos_col), ("nq", m.nq), ("nv", m.nv),
             ("check_every", CHECK_EVERY), ("episode_window", c.objective_window == "episode"),
-            ("has_limit", c.force_limit is not None), ("site", self._site), ("root", self._root),
+            ("has_limit", c.force_limit is not None),
+            ("terminate_on_limit", c.force_limit is not None and c.terminate_on_force_limit),
+            ("site", self._site), ("root", self._root),
             ("nchain", len(self._chain)), ("s_fmeas", native.S_FMEAS),
-            ("s_int0", native.S_INT0), ("nenv", self.num_envs),
+            ("s_int0", native.S_INT0), ("s_kin", native.S_KIN), ("nenv", self.num_envs),
             ("dt", self.dt_phys), ("max_speed", MAX_JOINT_SPEED),
             ("force_limit", c.force_limit or 0.0),
             ("limit_scale", -c.force_limit_penalty * self.dt_phys),
@@ -470,7 +475,7 @@ class EnvCore:
         own = (
             "physics_step:step", "n_steps", "contact_step:contact", "_ref_row:ref_row",
             "_phase_steps:phase_steps", "fs_value", "_alpha:alpha", "_weight:weight", "fn_last",
-            "fn_sensor_last", "tip", "jac", "_ideal:ideal", "found_last", "_ref:ref",
+            "fn_sensor_last", "tip", "jac", "_ideal:ideal", "found_last", "pos_pending", "_ref:ref",
             "_obs_ref:obs_ref", "rec_fn", "rec_x", "rec_contact",
         )  # fmt: skip
         for entry in own:
@@ -484,6 +489,7 @@ class EnvCore:
             ("law", self.law_rows), ("site_xpos", self._site_xpos),
             ("subtree_com", self._subtree_com), ("cdof", self._cdof),
         )  # fmt: skip
+        self._warning_counts = self.batch.warning[:, :, 1]  # a live view of MuJoCo's counters
         for name, arr in bound:  # rows of doubles, each row contiguous within
             if arr.dtype != np.float64 or (arr.ndim > 1 and arr.strides[-1] != 8):
                 raise AssertionError(f"the batch's {name}: not rows of contiguous doubles")
@@ -557,8 +563,13 @@ class EnvCore:
         step's normal force, the first contact, the episode record (one sample per physics
         step, the state before it, as ``simulate``'s), Eq. 12's integrand summed left to right
         over the steps in the objective window (from the first contact, or t = 0), the force
-        limit, the cheap health test (clock, joint speed, every ``CHECK_EVERY`` physics steps)
-        and ``envs.health.healthy``'s full one.
+        limit, the cheap health test (clock, joint speed, every ``CHECK_EVERY`` physics steps),
+        ``envs.health.healthy``'s full one, the info entries and the tip's position and
+        Jacobian. Those read the kinematics the law plugin computed after the frame's last
+        physics step (``laws.c``'s laws_advance: mj_kinematics and mj_comPos, what the position
+        pass would compute), so no position pass runs; an env the plugin did not stamp (MuJoCo
+        reset it meanwhile) gets the pass. ``pos_pending`` marks the envs whose other derived
+        fields are the last mj_step's (the single env's ``data`` runs the pass on its copy).
         """
         c = self.config
         ud, fs = self.law_rows, c.frame_skip
@@ -583,15 +594,20 @@ class EnvCore:
             report_warnings(warned, self.caller, stacklevel=4)  # the user's call of step
         self._ids[:k] = ids
         sd_ptr = self._sd_ptr if sd is self._sd_out["sensordata"] else _address(sd)
-        self._lib.impedance2r_env_frame(self._layout_ref, k, self._ids_ptr, sd_ptr, *self._out_ptrs)
-        r_pos, r_force, r_limit = self._terms[:, :k].copy()
-        touched, over, check, healthy, finite, grid_end = self._flags[:, :k].copy()
-
-        diverged, reasons = self._no_divergence[:k], self._no_reasons[:k]
-        r_div = self._zero_reward[:k]
-        if check.any():
+        # The step's info blocks (new arrays each step: their rows are the infos callers keep).
+        floats, flags, phase = np.empty((9, k)), np.empty((5, k), bool), np.empty(k, np.int64)
+        self._lib.impedance2r_env_frame(
+            self._layout_ref, k, self._ids_ptr, sd_ptr, self._fn_ptr, floats.ctypes.data,
+            flags.ctypes.data, phase.ctypes.data, self._flags_ptr, self._counts_ptr,
+        )  # fmt: skip
+        reward, r_pos, r_force, r_limit, r_div = floats[:5]
+        touched, _, over, diverged, terminated = flags
+        n_check, n_stale, n_end = self._counts.tolist()
+        check, healthy, _, grid_end, stale = self._flags[: len(_FLAGS) * k].reshape(-1, k)
+        reasons = self._no_reasons[:k]
+        if n_check:
             bad = self.batch.warning[ids][:, _WARNINGS, 1].sum(axis=1) > 0
-            diverged = check & (~healthy | bad)
+            diverged[:] = check & (~healthy | bad)
             if diverged.any():
                 reasons = reasons.copy()
                 step = self.physics_step[ix]
@@ -600,29 +616,30 @@ class EnvCore:
                     expected = float(step[r] * self.dt_phys)
                     reasons[r] = divergence(data, expected) or "simulation unstable"
                 r_pos[diverged] = r_force[diverged] = 0.0
-                r_div = np.where(diverged, -c.divergence_penalty, 0.0)
-        terminated = diverged | (over & c.terminate_on_force_limit)
-
-        if finite.all():
-            self._kinematics(ids)
-        elif finite.any():  # a diverged env keeps its last kinematics
-            self._kinematics(ids[finite])
+                r_div[:] = np.where(diverged, -c.divergence_penalty, 0.0)
+                reward[:] = r_pos + r_force + r_limit + r_div
+                terminated |= diverged
+                n_end = 1  # some env ends
+        if n_stale:  # MuJoCo reset it meanwhile: the plugin's kinematics are not this step's
+            self._kinematics(ids[stale])
         metrics = {}
-        ends = terminated | grid_end
-        if ends.any():
-            metrics = {
-                int(ids[r]): None if diverged[r] else self.episode_metrics(int(ids[r]))
-                for r in np.flatnonzero(ends).tolist()
-            }
+        if n_end:
+            ends = terminated | grid_end
+            ended = ids[ends].tolist()
+            metrics = dict.fromkeys(ended)  # a diverged env's: None
+            metrics.update(self.episodes_metrics(ids[ends & ~diverged]))
+        terms = dict(zip(REWARD_TERMS, (r_pos, r_force, r_limit, r_div), strict=True))
+        info = self._info_entries(ids, ix, terms, floats, flags, phase, reasons)
         return StepResult(
-            reward=r_pos + r_force + r_limit + r_div,
-            terms=dict(zip(REWARD_TERMS, (r_pos, r_force, r_limit, r_div), strict=True)),
+            reward=reward,
+            terms=terms,
             terminated=terminated,
             touched=touched,
             over=over,
             diverged=diverged,
             reasons=reasons,
             metrics=metrics,
+            info=info,
         )
 
     def _rollout_python(
@@ -666,8 +683,9 @@ class EnvCore:
         """
         b = self.batch
         every = sel is None
-        before = b.warning[:, :, 1].copy() if every else b.warning[ids, :, 1]  # a live view
-        t_start = self._time[ids]
+        counts = self._warning_counts
+        before = counts.copy() if every else counts[ids]
+        t_start = self._time.copy() if every else self._time[ids]
         if out is self._sd_out and sel is None and nstep == self.config.frame_skip:
             # Batch.rollout's own call on this core's buffers, without its per-call argument
             # checks (~20 us, half the physics at N = 1); mujoco is pinned (pyproject.toml),
@@ -680,7 +698,7 @@ class EnvCore:
         else:
             got = b.rollout(nstep, record=_RECORD, ids=sel, out=out)
         sd = got["sensordata"]
-        warned = (b.warning[:, :, 1] if every else b.warning[ids, :, 1]) - before
+        warned = (counts if every else counts[ids]) - before
         if not warned.any():
             return sd, None
         clock = got[_TIME][..., 0]
@@ -706,6 +724,7 @@ class EnvCore:
         (cdof_lin + cdof_ang x (point - com) per dof of the tip's chain,
         ``impedance2r_env_kinematics``): ``mj_jacSite``'s bits (tests/test_core.py).
         """
+        self.pos_pending[ids] = False
         if forward:
             self.batch.forward(None if len(ids) == self.num_envs else ids, stage=_STAGE_POS)
         self._ids[: len(ids)] = ids
@@ -714,19 +733,35 @@ class EnvCore:
     # -- what the envs show ----------------------------------------------------------------------
     def episode_metrics(self, i: int) -> dict[str, Any]:
         """``envs.metrics.contact_metrics`` of env ``i``'s samples so far, as a dict."""
-        k = int(min(self.physics_step[i], self.n_steps[i]))
-        s = self.scenarios[i]
-        ref = s.reference()
-        t1 = None if self.contact_step[i] < 0 else int(self.contact_step[i]) * self.dt_phys
-        return contact_metrics(
-            self.rec_fn[i, :k],
-            self.rec_contact[i, :k],
-            self.rec_x[i, :k],
-            ref.x[:k],
-            ref.force[:k],
-            s,
-            t1,
-        ).to_dict()
+        return self.episodes_metrics(np.array([i]))[i]
+
+    def episodes_metrics(self, ids: np.ndarray) -> dict[int, dict[str, Any]]:
+        """``episode_metrics`` of the envs ``ids``: ``batch_contact_metrics`` over the envs on
+        one scenario with as many samples (those an episode's end truncates together), in
+        chunks of ``_METRICS_CHUNK``; it returns each env's ``contact_metrics`` bit for bit."""
+        groups: dict[tuple[int, int], list[int]] = {}
+        for i in ids.tolist():
+            k = int(min(self.physics_step[i], self.n_steps[i]))
+            groups.setdefault((id(self.scenarios[i]), k), []).append(i)
+        out: dict[int, dict[str, Any]] = {}
+        for (_, k), group in groups.items():
+            s = self.scenarios[group[0]]
+            ref = s.reference()
+            for a in range(0, len(group), _METRICS_CHUNK):
+                members = group[a : a + _METRICS_CHUNK]
+                rows = np.array(members)
+                t1 = [None if c < 0 else c * self.dt_phys for c in self.contact_step[rows].tolist()]
+                found = batch_contact_metrics(
+                    self.rec_fn[rows, :k],
+                    self.rec_contact[rows, :k],
+                    self.rec_x[rows, :k],
+                    ref.x[:k],
+                    ref.force[:k],
+                    s,
+                    t1,
+                )
+                out.update((i, m.to_dict()) for i, m in zip(members, found, strict=True))
+        return out
 
     def gains(self, ids: np.ndarray | slice = slice(None)) -> np.ndarray:
         """The law's parameter vectors in force, (k, law.dim) float64 (a copy)."""
@@ -762,39 +797,46 @@ class EnvCore:
         ``reward_*`` (``REWARD_TERMS``), ``fn``, ``f_d``, ``gains``, ``fn_sensor``, ``phase``,
         ``time``, ``in_contact``, ``in_window``, ``force_limit_exceeded``, ``diverged``,
         ``reason`` (object array of str), and ``offset`` or ``torque`` in those modes; the
-        episode's ``metrics`` are ``result.metrics``.
+        episode's ``metrics`` are ``result.metrics``. ``fn``, ``f_d``, ``fn_sensor``, ``phase``,
+        ``time`` and ``in_window`` are of the last physics step (``env_step.c``'s env_info).
         """
+        if result is not None:
+            return result.info
         k = len(ids)
+        floats, flags, phase = np.zeros((9, k)), np.zeros((5, k), bool), np.empty(k, np.int64)
+        self._ids[:k] = ids
+        self._lib.impedance2r_env_info(
+            self._layout_ref, k, self._ids_ptr, floats.ctypes.data, flags.ctypes.data,
+            phase.ctypes.data,
+        )  # fmt: skip
+        terms = dict(zip(REWARD_TERMS, floats[1:5], strict=True))
         ix = slice(None) if k == self.num_envs else ids
-        step = self.physics_step[ix]
-        last = np.maximum(step - 1, 0)
-        ud = self.law_rows[ix]
-        contact = self.contact_step[ix]
-        if result is None:
-            no = np.zeros(k, bool)
-            terms = {key: np.zeros(k) for key in REWARD_TERMS}
-            touched, over, diverged, reasons = no, no.copy(), no.copy(), self._no_reasons[:k]
-        else:
-            terms, touched, over = result.terms, result.touched, result.over
-            diverged, reasons = result.diverged, result.reasons
+        return self._info_entries(ids, ix, terms, floats, flags, phase, self._no_reasons[:k])
+
+    def _info_entries(
+        self,
+        ids: np.ndarray,
+        ix: np.ndarray | slice,
+        terms: dict[str, np.ndarray],
+        floats: np.ndarray,
+        flags: np.ndarray,
+        phase: np.ndarray,
+        reasons: np.ndarray,
+    ) -> dict[str, np.ndarray]:
+        """``infos``' dict from ``env_step.c``'s blocks (rows F_*, B_*) and the law's rows."""
+        p, ud = native.P_BASE, self.law_rows
         out: dict[str, np.ndarray] = dict(terms)
-        # every entry its own array (never a constant of the core's): callers may keep them
-        out["reward_divergence"] = out["reward_divergence"].copy()
-        p = native.P_BASE
-        out["fn"] = self.fn_last[ix].copy()
-        out["f_d"] = self._obs_ref[self._ref_row[ix], np.minimum(last, self.n_steps[ix]), 4]
-        out["gains"] = ud[:, p : p + self.config.law.dim].copy()
-        out["fn_sensor"] = self.fn_sensor_last[ix].copy()
-        out["phase"] = self.phase(last, ix)
-        out["time"] = self._time[ix].copy()
-        out["in_contact"] = touched
-        out["in_window"] = (contact >= 0) & (contact < step)
-        out["force_limit_exceeded"] = over
-        out["diverged"], out["reason"] = diverged.copy(), reasons.copy()
+        out["fn"], out["f_d"] = floats[5], floats[6]
+        out["gains"] = ud[ix, p : p + self.config.law.dim]  # fancy index or copy: a new array
+        if isinstance(ix, slice):
+            out["gains"] = out["gains"].copy()
+        out["fn_sensor"], out["phase"], out["time"] = floats[7], phase, floats[8]
+        out["in_contact"], out["in_window"], out["force_limit_exceeded"] = flags[:3]
+        out["diverged"], out["reason"] = flags[3], reasons.copy()
         if self.config.action_mode == "offset":
-            out["offset"] = ud[:, native.U_OFFX : native.U_OFFY + 1].copy()
+            out["offset"] = ud[ix, native.U_OFFX : native.U_OFFY + 1].copy()
         elif self.config.action_mode == "torque":
-            out["torque"] = ud[:, native.U_EXTRA0 : native.U_EXTRA1 + 1].copy()
+            out["torque"] = ud[ix, native.U_EXTRA0 : native.U_EXTRA1 + 1].copy()
         return out
 
     # -- checkpoints -----------------------------------------------------------------------------
@@ -831,6 +873,7 @@ class EnvCore:
             self.batch.bind(f)[:] = value
         for a, value in state["episode"].items():
             getattr(self, a)[:] = value
+        self.pos_pending[:] = True  # the derived fields are not this state's: a reader's pass
         self._bind_layout()
 
     def copy_env(self, source: EnvCore, i: int, j: int = 0) -> None:
@@ -844,3 +887,4 @@ class EnvCore:
         for a in EPISODE_ARRAYS:
             getattr(self, a)[j] = getattr(source, a)[i]
         self.batch.forward(np.array([j]), stage=_STAGE_POS)  # its kinematics, for a frame
+        self.pos_pending[j] = False

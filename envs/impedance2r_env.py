@@ -245,6 +245,9 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         if self.__dict__.get("_data_stale"):
             self._data_stale = False
             self._core.batch.get_data(0, self._data)
+            if self._core.pos_pending[0]:  # the position pass a step leaves to the reader
+                mujoco.mj_fwdPosition(self.model, self._data)  # with mj_sensorPos: the batch's
+                mujoco.mj_sensorPos(self.model, self._data)  # forward(stage=mjSTAGE_POS)
         return self._data
 
     @data.setter

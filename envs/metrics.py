@@ -105,7 +105,8 @@ def max_position_error(x: np.ndarray, scenario: Scenario, t1: float | None) -> f
     """Largest |x_d - x| on the objective window [t1, t2) [m]; inf when the window is empty."""
     x = np.asarray(x, float)
     ref = scenario.reference()
-    return float(_max_path_error(x[None], ref.x[: x.shape[0]], _start_index(scenario, [t1]))[0])
+    e_x2 = _squared_path_error(x[None], ref.x[: x.shape[0]])
+    return float(_max_path_error(np.sqrt(e_x2), _start_index(scenario, [t1]))[0])
 
 
 @dataclass(frozen=True)
@@ -273,7 +274,7 @@ def batch_contact_metrics(
 
     # Tracking on B -> C.
     e_f = fn - f_d
-    e_x2 = np.sum((x_d - x) ** 2, axis=-1)
+    e_x2 = _squared_path_error(x, x_d)
     with np.errstate(invalid="ignore", divide="ignore"):
         rms_f = np.sqrt(np.sum(np.where(slide, e_f**2, 0.0), axis=1) / n_slide)
         rms_x = np.sqrt(np.sum(np.where(slide, e_x2, 0.0), axis=1) / n_slide)
@@ -284,7 +285,7 @@ def batch_contact_metrics(
     enter = np.maximum(last_out + 1, start)
     settle = np.where(touched & (enter < n), (enter - start) * dt, np.inf)
 
-    max_err = _max_path_error(x, x_d, start)
+    max_err = _max_path_error(np.sqrt(e_x2), start)
     return [
         ContactMetrics(
             t1=float(t[start[k]]) if touched[k] else None,
@@ -314,9 +315,17 @@ def _start_index(scenario: Scenario, t1: Sequence[float | None]) -> np.ndarray:
     return np.array([-1 if v is None else round(v / scenario.timestep) for v in t1], dtype=np.int64)
 
 
-def _max_path_error(x: np.ndarray, x_d: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """(nsim,) largest |x_d - x| from sample ``start`` on (inf where start is -1)."""
-    err = np.linalg.norm(np.broadcast_to(x_d, x.shape) - x, axis=-1)
-    j = np.arange(x.shape[1])
+def _squared_path_error(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+    """|x_d - x|^2 over the last axis (of 2) as d0 d0 + d1 d1: the bits of np.sum(d ** 2, -1),
+    whose square root is np.linalg.norm(d, axis=-1)'s, without their slow reduction over an
+    axis of 2 (half of a rollout's metrics)."""
+    d = x_d - x
+    return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+
+
+def _max_path_error(err: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """(nsim,) largest of the path errors ``err`` (nsim, N) from sample ``start`` on (inf where
+    start is -1)."""
+    j = np.arange(err.shape[1])
     inside = (start[:, None] >= 0) & (j >= start[:, None])
     return np.where(inside.any(axis=1), np.max(np.where(inside, err, -np.inf), axis=1), np.inf)

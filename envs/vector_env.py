@@ -235,15 +235,14 @@ class Impedance2RVectorEnv(VectorEnv):
             raise ResetNeededError("call reset() before step() (as OrderEnforcing)")
         a = self._check_actions(actions)
         n = self.num_envs
-        rewards = np.zeros(n)
-        terminated = np.zeros(n, bool)
         truncated = np.zeros(n, bool)
         if not self._autoreset.any():  # the common case: every env steps
             result = self._core.step(self._all, a)
-            rewards[:], terminated[:] = result.reward, result.terminated
+            rewards, terminated = result.reward, result.terminated  # new arrays each step
             self._elapsed += 1
             infos = self._infos(self._all, result)
         else:
+            rewards, terminated = np.zeros(n), np.zeros(n, bool)
             resetting = np.flatnonzero(self._autoreset)
             stepping = np.flatnonzero(~self._autoreset)
             infos = {}
@@ -444,17 +443,21 @@ class Impedance2RVectorEnv(VectorEnv):
         own ``_key`` mask."""
         n, k = self.num_envs, len(ids)
         entries = self._core.infos(ids, result)
-        masks = np.zeros((len(entries), n), bool)  # one allocation, a row per key
-        masks[:, ids] = True
-        out: dict[str, Any] = {}
-        for mask, (key, values) in zip(masks, entries.items(), strict=True):
-            if k < n:  # the core's arrays are new: the whole-batch case takes them as they are
+        if k == n:  # every env: the core's arrays as they are, every mask set
+            masks = np.ones((len(entries), n), bool)  # one allocation, a row per key
+            out = {}
+            for mask, (key, values) in zip(masks, entries.items(), strict=True):
+                out[key], out[f"_{key}"] = values, mask
+        else:
+            masks = np.zeros((len(entries), n), bool)
+            masks[:, ids] = True
+            out = {}
+            for mask, (key, values) in zip(masks, entries.items(), strict=True):
                 arr = np.full(n, None, object) if values.dtype == object else None
                 if arr is None:
                     arr = np.zeros((n, *values.shape[1:]), values.dtype)
                 arr[ids] = values
-                values = arr
-            out[key], out[f"_{key}"] = values, mask
+                out[key], out[f"_{key}"] = arr, mask
         for i, value in sorted((result.metrics if result is not None else {}).items()):
             out = self._add_info(out, {"metrics": value}, i)
         return out

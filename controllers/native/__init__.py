@@ -50,10 +50,14 @@ U_FADR, U_REFADR, U_NREF, U_CTRL0, U_CTRL1 = 25, 26, 27, 28, 29
 U_MODE, U_OFFX, U_OFFY, U_EXTRA0, U_EXTRA1, U_PAYLOAD_MODEL, U_FF = 30, 31, 32, 33, 34, 35, 36
 #: The seed's high 32 bits (U_SEED holds the low 32): two exact doubles carry all 64 bits.
 U_SEED_HI = 37
+#: An env's frame_skip: the plugin computes the tip's kinematics after each frame (S_KIN).
+U_FRAME = 38
 # State offsets.
 S_TAU0, S_TAU1, S_QPREV0, S_QPREV1, S_HAVEPREV, S_V0, S_V1 = range(40, 47)
 S_INT0, S_INT1, S_FINT, S_FFILT, S_FMEAS, S_XC, S_VC, S_FTHEAD, S_STEP, S_FTRUE = range(47, 57)
 S_G0, S_G1, S_TN0, S_TN1, S_QHAT0, S_QHAT1 = range(57, 63)
+#: The physics step whose kinematics the plugin computed last (``laws.c``'s laws_advance).
+S_KIN = 63
 S_FTBUF = 64
 #: The state block: everything from S_TAU0 up to the parameters (zeroed on reset).
 STATE = slice(S_TAU0, 128)
@@ -168,19 +172,21 @@ class EnvLayout(ctypes.Structure):
             (name, ctypes.c_int64)
             for name in (
                 "nmax", "fs", "nsd", "c_col", "p_col", "nq", "nv", "check_every",
-                "episode_window", "has_limit", "site", "root", "nchain",
+                "episode_window", "has_limit", "terminate_on_limit", "site", "root", "nchain",
             )
         ),
         ("chain", ctypes.c_int64 * 8),
         ("s_fmeas", ctypes.c_int64),
         ("s_int0", ctypes.c_int64),
+        ("s_kin", ctypes.c_int64),
         *((name, ctypes.c_double) for name in ("dt", "max_speed", "force_limit", "limit_scale")),
         *(
             (name, ctypes.c_void_p)
             for name in (
                 "step", "n_steps", "contact", "ref_row", "phase_steps",
                 "fs_value", "alpha", "weight", "fn_last", "fn_sensor_last", "tip", "jac",
-                "ideal", "found_last", "ref", "obs_ref", "rec_fn", "rec_x", "rec_contact",
+                "ideal", "found_last", "pos_pending", "ref", "obs_ref", "rec_fn", "rec_x",
+                "rec_contact",
                 "time", "qpos", "qvel", "law", "site_xpos", "subtree_com", "cdof",
             )
         ),
@@ -199,7 +205,9 @@ def _declare_env_step(lib: ctypes.CDLL) -> None:
     layout = ctypes.POINTER(EnvLayout)
     ptr, i64 = ctypes.c_void_p, ctypes.c_int64
     lib.impedance2r_env_frame.restype = None
-    lib.impedance2r_env_frame.argtypes = [layout, i64, *(ptr,) * 12]
+    lib.impedance2r_env_frame.argtypes = [layout, i64, *(ptr,) * 8]
+    lib.impedance2r_env_info.restype = None
+    lib.impedance2r_env_info.argtypes = [layout, i64, *(ptr,) * 4]
     lib.impedance2r_env_kinematics.restype = None
     lib.impedance2r_env_kinematics.argtypes = [layout, i64, ptr]
     lib.impedance2r_env_observe.restype = None

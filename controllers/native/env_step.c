@@ -3,9 +3,9 @@
  * EnvCore steps N simulations on one mujoco.batch; after each rollout of frame_skip physics
  * steps, these functions do what a step needs outside MuJoCo, for the envs of the call, in one
  * pass: the reward's force sensor, the first contact, the episode record, Eq. 12's sums over
- * the objective window, the force limit, the cheap and the full health test (env_frame); the
- * tip's position and Jacobian from the bound kinematics (env_kinematics); the observation of
- * every env (env_observe). Every number is computed in the order EnvCore documents, with
+ * the objective window, the force limit, the cheap and the full health test and the tip's
+ * position and Jacobian from the bound kinematics (env_frame; env_kinematics alone after a
+ * reset); the observation of every env (env_observe). Every number is computed in the order EnvCore documents, with
  * + - * / and comparisons only (built with -ffp-contract=off: no FMA), so it does not depend
  * on N, on an env's position in the batch or on the CPU.
  *
@@ -27,15 +27,15 @@ typedef struct {
   int64_t nq, nv;
   int64_t check_every;
   int64_t episode_window; /* 1: the reward window starts at t = 0, 0: at the first contact */
-  int64_t has_limit;
+  int64_t has_limit, terminate_on_limit;
   int64_t site, root, nchain;
   int64_t chain[CHAIN_MAX];
-  int64_t s_fmeas, s_int0; /* columns of the law's row */
+  int64_t s_fmeas, s_int0, s_kin; /* columns of the law's row */
   double dt, max_speed, force_limit, limit_scale; /* limit_scale = -penalty * dt */
   /* per env (index i) */
   int64_t *step, *n_steps, *contact, *ref_row, *phase_steps; /* phase_steps: (2, N) */
   double *fs_value, *alpha, *weight, *fn_last, *fn_sensor_last, *tip, *jac;
-  uint8_t *ideal, *found_last;
+  uint8_t *ideal, *found_last, *pos_pending;
   double *ref, *obs_ref; /* (R, nmax, 5), (R, nmax + 1, 5) */
   double *rec_fn, *rec_x;
   uint8_t *rec_contact;
@@ -45,17 +45,81 @@ typedef struct {
   int64_t nenv;
 } env_layout;
 
+/* Env i's tip position and Jacobian from the bound site_xpos, subtree_com and cdof at its
+ * current kinematics: mj_jac's arithmetic (cdof_lin + cdof_ang x (point - com) per dof of the
+ * tip's chain), mj_jacSite's bits. */
+static void tip_kinematics(const env_layout* L, int64_t i) {
+  const double* p = L->site_xpos + i * L->site_xpos_s + 3 * L->site;
+  const double* com = L->subtree_com + i * L->subtree_com_s + 3 * L->root;
+  const double off[3] = {p[0] - com[0], p[1] - com[1], p[2] - com[2]};
+  double j[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+  for (int64_t m = 0; m < L->nchain; m++) {
+    const int64_t dof = L->chain[m];
+    if (dof >= 2) continue; /* the observation's Jacobian: the arm's two joints */
+    const double* cd = L->cdof + i * L->cdof_s + 6 * dof;
+    j[0][dof] = cd[3] + (cd[1] * off[2] - cd[2] * off[1]);
+    j[1][dof] = cd[4] + (cd[2] * off[0] - cd[0] * off[2]);
+  }
+  double* out = L->jac + 4 * i;
+  out[0] = j[0][0];
+  out[1] = j[0][1];
+  out[2] = j[1][0];
+  out[3] = j[1][1];
+  L->tip[2 * i] = p[0];
+  L->tip[2 * i + 1] = p[1];
+}
+
+/* The tip's position and Jacobian of envs ids[r], r < k (tip_kinematics). */
+void impedance2r_env_kinematics(const env_layout* L, int64_t k, const int64_t* ids) {
+  for (int64_t r = 0; r < k; r++) tip_kinematics(L, ids[r]);
+}
+
+/* Rows of a call's info blocks (EnvCore.step's StepResult; (rows, k), row-major): */
+enum { F_REWARD, F_POS, F_FORCE, F_LIMIT, F_DIV, F_FN, F_FD, F_FNS, F_TIME, F_ROWS };
+enum { B_CONTACT, B_WINDOW, B_OVER, B_DIVERGED, B_TERMINATED, B_ROWS };
+/* and of the internal flags (rows, N): */
+enum { G_CHECK, G_HEALTHY, G_FINITE, G_GRID_END, G_STALE, G_ROWS };
+
+/* The info entries of env i (entry r of a call of k) that follow from its state: fn, f_d,
+ * fn_sensor and time, the phase and whether the reward window is open, at its last physics
+ * step (EnvCore.infos). */
+static void env_info(const env_layout* L, int64_t i, int64_t r, int64_t k, double* F,
+                     uint8_t* B, int64_t* phase) {
+  const int64_t step = L->step[i], n = L->n_steps[i], cols = L->nmax + 1;
+  const int64_t last = step - 1 > 0 ? step - 1 : 0;
+  F[F_FN * k + r] = L->fn_last[i];
+  F[F_FD * k + r] = L->obs_ref[(L->ref_row[i] * cols + (last < n ? last : n)) * 5 + 4];
+  F[F_FNS * k + r] = L->fn_sensor_last[i];
+  F[F_TIME * k + r] = L->time[i * L->time_s];
+  phase[r] = (int64_t)(last >= L->phase_steps[i]) + (int64_t)(last >= L->phase_steps[L->nenv + i]);
+  B[B_WINDOW * k + r] = (uint8_t)(L->contact[i] >= 0 && L->contact[i] < step);
+}
+
+/* env_info of the envs ids[r], r < k (a reset's infos). */
+void impedance2r_env_info(const env_layout* L, int64_t k, const int64_t* ids, double* F,
+                          uint8_t* B, int64_t* phase) {
+  for (int64_t r = 0; r < k; r++) env_info(L, ids[r], r, k, F, B, phase);
+}
+
 /* The frame of frame_skip physics steps just rolled out, for env ids[r], r < k: sd is
  * (k, fs, nsd), fn a scratch (k, fs). Writes the env's state (step, contact, force sensor,
- * last force and contact, the record) and per env of the call: touched, the reward's terms
- * before divergence, whether the force limit was exceeded, the cheap test's verdict (check),
- * the full test's (healthy), whether qpos and qvel are finite, and whether the episode's grid
- * ends in this frame (grid_end). */
+ * last force and contact, the record) and per env of the call its info blocks before
+ * divergence, F (F_ROWS, k) and B (B_ROWS, k): the reward and its terms, fn, f_d, fn_sensor,
+ * time, whether it touched, its window, whether the force limit was exceeded, diverged (0),
+ * terminated by the limit; phase (k,); and its flags G (G_ROWS, k): the cheap test's verdict
+ * (check), the full test's (healthy), whether qpos and qvel are finite, whether the episode's
+ * grid ends in this frame, whether the env still needs a position pass (stale). counts gets
+ * how many envs to check, are stale, and end (terminated or at the grid's end).
+ *
+ * An env with a finite state gets its tip kinematics here when the plugin computed them at
+ * this frame's last step (laws.c's laws_advance, stamp S_KIN); otherwise (MuJoCo reset the
+ * simulation meanwhile) it is stale: the caller runs the position pass and env_kinematics.
+ * A non-finite state keeps its last kinematics. */
 void impedance2r_env_frame(const env_layout* L, int64_t k, const int64_t* ids, const double* sd,
-                           double* fn, uint8_t* touched, double* r_pos, double* r_force,
-                           double* r_limit, uint8_t* over, uint8_t* check, uint8_t* healthy,
-                           uint8_t* finite_state, uint8_t* grid_end) {
+                           double* fn, double* F, uint8_t* B, int64_t* phase, uint8_t* G,
+                           int64_t* counts) {
   const int64_t fs = L->fs, nsd = L->nsd, nmax = L->nmax, cols = L->nmax + 1;
+  int64_t n_check = 0, n_stale = 0, n_end = 0;
   for (int64_t r = 0; r < k; r++) {
     const int64_t i = ids[r];
     const double* s = sd + r * fs * nsd;
@@ -91,7 +155,7 @@ void impedance2r_env_frame(const env_layout* L, int64_t k, const int64_t* ids, c
     L->fn_sensor_last[i] = L->law[i * L->law_s + L->s_fmeas];
     const int64_t step = s0 + fs;
     L->step[i] = step;
-    touched[r] = (uint8_t)any;
+    B[B_CONTACT * k + r] = (uint8_t)any;
 
     /* Eq. 12's integrand over the window, summed left to right (zeros outside it). */
     const int64_t start = L->episode_window ? 0 : c;
@@ -117,10 +181,18 @@ void impedance2r_env_frame(const env_layout* L, int64_t k, const int64_t* ids, c
       some |= window;
     }
     const double ndt = -L->dt;
-    r_pos[r] = some ? ndt * L->weight[i] * sp : 0.0;
-    r_force[r] = some ? ndt * sf : 0.0;
-    r_limit[r] = L->has_limit ? L->limit_scale * (double)count : 0.0;
-    over[r] = (uint8_t)(count > 0);
+    const double r_pos = some ? ndt * L->weight[i] * sp : 0.0;
+    const double r_force = some ? ndt * sf : 0.0;
+    const double r_limit = L->has_limit ? L->limit_scale * (double)count : 0.0;
+    F[F_POS * k + r] = r_pos;
+    F[F_FORCE * k + r] = r_force;
+    F[F_LIMIT * k + r] = r_limit;
+    F[F_DIV * k + r] = 0.0;
+    F[F_REWARD * k + r] = r_pos + r_force + r_limit + 0.0; /* the terms' sum, numpy's order */
+    B[B_OVER * k + r] = (uint8_t)(count > 0);
+    B[B_DIVERGED * k + r] = 0;
+    const int terminated = count > 0 && L->terminate_on_limit;
+    B[B_TERMINATED * k + r] = (uint8_t)terminated;
 
     /* Health: the cheap test every env step, the full one (envs.health.healthy) with it. */
     const double expected = (double)step * L->dt, t = L->time[i * L->time_s];
@@ -132,39 +204,25 @@ void impedance2r_env_frame(const env_layout* L, int64_t k, const int64_t* ids, c
       finite &= isfinite(qv[d]) != 0;
     }
     for (int64_t d = 0; d < L->nq; d++) finite &= isfinite(qp[d]) != 0;
-    check[r] = (uint8_t)(fabs(t - expected) > 0.5 * L->dt || !fast ||
-                         step / L->check_every != s0 / L->check_every);
-    healthy[r] = (uint8_t)(fabs(t - expected) <= 1e-9 + 1e-9 * expected && finite && fast);
-    finite_state[r] = (uint8_t)finite;
-    grid_end[r] = (uint8_t)(s0 < n && n <= step);
+    const int check = fabs(t - expected) > 0.5 * L->dt || !fast ||
+                      step / L->check_every != s0 / L->check_every;
+    const int grid_end = s0 < n && n <= step;
+    G[G_CHECK * k + r] = (uint8_t)check;
+    G[G_HEALTHY * k + r] = (uint8_t)(fabs(t - expected) <= 1e-9 + 1e-9 * expected && finite && fast);
+    G[G_FINITE * k + r] = (uint8_t)finite;
+    G[G_GRID_END * k + r] = (uint8_t)grid_end;
+    const int fresh = L->law[i * L->law_s + L->s_kin] == (double)step;
+    if (finite && fresh) tip_kinematics(L, i);
+    G[G_STALE * k + r] = (uint8_t)(finite && !fresh);
+    L->pos_pending[i] = (uint8_t)(finite && fresh);
+    n_check += check;
+    n_stale += finite && !fresh;
+    n_end += terminated || grid_end;
+    env_info(L, i, r, k, F, B, phase);
   }
-}
-
-/* The tip's position and Jacobian of envs ids[r], r < k, from the bound site_xpos,
- * subtree_com and cdof at their current kinematics: mj_jac's arithmetic
- * (cdof_lin + cdof_ang x (point - com) per dof of the tip's chain), mj_jacSite's bits. */
-void impedance2r_env_kinematics(const env_layout* L, int64_t k, const int64_t* ids) {
-  for (int64_t r = 0; r < k; r++) {
-    const int64_t i = ids[r];
-    const double* p = L->site_xpos + i * L->site_xpos_s + 3 * L->site;
-    const double* com = L->subtree_com + i * L->subtree_com_s + 3 * L->root;
-    const double off[3] = {p[0] - com[0], p[1] - com[1], p[2] - com[2]};
-    double j[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
-    for (int64_t m = 0; m < L->nchain; m++) {
-      const int64_t dof = L->chain[m];
-      if (dof >= 2) continue; /* the observation's Jacobian: the arm's two joints */
-      const double* cd = L->cdof + i * L->cdof_s + 6 * dof;
-      j[0][dof] = cd[3] + (cd[1] * off[2] - cd[2] * off[1]);
-      j[1][dof] = cd[4] + (cd[2] * off[0] - cd[0] * off[2]);
-    }
-    double* out = L->jac + 4 * i;
-    out[0] = j[0][0];
-    out[1] = j[0][1];
-    out[2] = j[1][0];
-    out[3] = j[1][1];
-    L->tip[2 * i] = p[0];
-    L->tip[2 * i + 1] = p[1];
-  }
+  counts[0] = n_check;
+  counts[1] = n_stale;
+  counts[2] = n_end;
 }
 
 static double finite_or_zero(double x) { return isfinite(x) ? x : 0.0; }

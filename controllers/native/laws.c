@@ -87,6 +87,7 @@
 #define U_PAYLOAD_MODEL 35
 #define U_FF 36
 #define U_SEED_HI 37  // the seed's high 32 bits (U_SEED holds the low 32)
+#define U_FRAME 38    // an env's frame_skip: the tip's kinematics after each frame (laws_advance)
 // state
 #define S_TAU0 40
 #define S_TAU1 41
@@ -111,6 +112,7 @@
 #define S_TN1 60
 #define S_QHAT0 61
 #define S_QHAT1 62
+#define S_KIN 63  // the physics step whose kinematics laws_advance computed last
 #define S_FTBUF 64
 #define FTBUF_LEN 64
 // parameters: NPHASE x NPARAM from here
@@ -509,6 +511,25 @@ static void laws_compute(const mjModel* m, mjData* d, int instance, int capabili
   d->ctrl[(int)u[U_CTRL1]] = u[S_TAU1];
 }
 
+// Called by mj_step after it integrated the state. An env (envs/core.py) observes the tip's
+// position and Jacobian at the state an env step of U_FRAME physics steps ends in, while
+// mj_step leaves the derived fields at the state before its integration: the env would run a
+// whole position pass (collision, mass matrix, constraints) only to read them. So after a
+// physics step whose index is a multiple of U_FRAME, the plugin computes just what the
+// observation reads, mj_kinematics and mj_comPos at the new qpos (the same functions, on the
+// same qpos, as that pass: the same bits), and stamps S_KIN. The next mj_step recomputes every
+// derived field from qpos before it reads any, so the physics does not change. U_FRAME 0 (the
+// optimizer's rollouts, a reset row): nothing.
+static void laws_advance(const mjModel* m, mjData* d, int instance) {
+  double* u = d->plugin_state + m->plugin_stateadr[instance];
+  if (u[U_MAGIC] != MAGIC || !(u[U_FRAME] >= 1)) return;
+  const long idx = lround(d->time / m->opt.timestep);
+  if (idx % (long)u[U_FRAME] != 0) return;
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  u[S_KIN] = (double)idx;
+}
+
 mjPLUGIN_LIB_INIT(impedance2r_laws) {
   mjpPlugin plugin;
   mjp_defaultPlugin(&plugin);
@@ -520,5 +541,6 @@ mjPLUGIN_LIB_INIT(impedance2r_laws) {
   plugin.init = laws_init;
   plugin.reset = laws_reset;
   plugin.compute = laws_compute;
+  plugin.advance = laws_advance;
   mjp_registerPlugin(&plugin);
 }
