@@ -50,6 +50,7 @@ from envs import engine
 from envs.actions import FLOAT_ARGUMENTS, Bounds, as_scenario, check_arguments
 from envs.health import (
     CHECK_EVERY,
+    DIVERGENCE_WARNINGS,
     MAX_JOINT_SPEED,
     divergence,
     quiet_mujoco,
@@ -93,20 +94,11 @@ REWARD_TERMS: tuple[str, ...] = (
 _STAGE_NONE = mujoco.mjtStage.mjSTAGE_NONE
 _STAGE_POS = mujoco.mjtStage.mjSTAGE_POS
 _TIME = mujoco.mjtState.mjSTATE_TIME
-_WARNINGS = [
-    int(w)
-    for w in (
-        mujoco.mjtWarning.mjWARN_BADQPOS,
-        mujoco.mjtWarning.mjWARN_BADQVEL,
-        mujoco.mjtWarning.mjWARN_BADQACC,
-        mujoco.mjtWarning.mjWARN_BADCTRL,
-    )
-]
 _RECORD = ("sensordata", _TIME)
 #: Episodes per batch_contact_metrics call: its temporaries stay in cache (2x faster than 64).
 _METRICS_CHUNK = 8
 #: The rows of EnvCore._flags (env_step.c's G_* rows).
-_FLAGS = ("check", "healthy", "finite", "grid_end", "stale")
+_FLAGS = ("diverging", "grid_end", "stale")
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)  # Batch.rollout's default control_spec
 _MODES = {"gains": native.MODE_LAW, "offset": native.MODE_OFFSET, "torque": native.MODE_TORQUE}
 
@@ -390,7 +382,7 @@ class EnvCore:
         self._lib = native.library()
         self._ids = np.zeros(n, np.int64)  # the envs of a call, then the frame's outputs
         self._fn = np.zeros((n, fs))  # scratch: the reward's force samples
-        self._flags = np.zeros(len(_FLAGS) * n, bool)  # env_step.c's G rows, (5, k) a call
+        self._flags = np.zeros(len(_FLAGS) * n, bool)  # env_step.c's G rows, (3, k) a call
         self._counts = np.zeros(3, np.int64)  # envs to check, stale, ending
         self._ids_ptr, self._sd_ptr = _address(self._ids), _address(self._sd_out["sensordata"])
         self._fn_ptr, self._flags_ptr = _address(self._fn), _address(self._flags)
@@ -489,7 +481,12 @@ class EnvCore:
             ("law", self.law_rows), ("site_xpos", self._site_xpos),
             ("subtree_com", self._subtree_com), ("cdof", self._cdof),
         )  # fmt: skip
-        self._warning_counts = self.batch.warning[:, :, 1]  # a live view of MuJoCo's counters
+        warning = self.batch.warning  # a live view of MuJoCo's counters, (N, mjNWARNING, 2)
+        if warning.dtype != np.int32 or not warning.flags.c_contiguous:
+            raise AssertionError("the batch's warning: not a contiguous int32 array")
+        self._warning_counts = warning[:, :, 1]
+        L.warning, L.nwarn = warning.ctypes.data, warning.shape[1]
+        L.warn_mask = sum(1 << int(w) for w in DIVERGENCE_WARNINGS)
         for name, arr in bound:  # rows of doubles, each row contiguous within
             if arr.dtype != np.float64 or (arr.ndim > 1 and arr.strides[-1] != 8):
                 raise AssertionError(f"the batch's {name}: not rows of contiguous doubles")
@@ -595,31 +592,29 @@ class EnvCore:
         self._ids[:k] = ids
         sd_ptr = self._sd_ptr if sd is self._sd_out["sensordata"] else _address(sd)
         # The step's info blocks (new arrays each step: their rows are the infos callers keep).
-        floats, flags, phase = np.empty((9, k)), np.empty((5, k), bool), np.empty(k, np.int64)
+        floats, flags = np.empty((10, k)), np.empty((5, k), bool)  # F_* and B_* rows
         self._lib.impedance2r_env_frame(
             self._layout_ref, k, self._ids_ptr, sd_ptr, self._fn_ptr, floats.ctypes.data,
-            flags.ctypes.data, phase.ctypes.data, self._flags_ptr, self._counts_ptr,
+            flags.ctypes.data, self._flags_ptr, self._counts_ptr,
         )  # fmt: skip
         reward, r_pos, r_force, r_limit, r_div = floats[:5]
         touched, _, over, diverged, terminated = flags
-        n_check, n_stale, n_end = self._counts.tolist()
-        check, healthy, _, grid_end, stale = self._flags[: len(_FLAGS) * k].reshape(-1, k)
+        n_diverged, n_stale, n_end = self._counts.tolist()
+        diverging, grid_end, stale = self._flags[: len(_FLAGS) * k].reshape(-1, k)
         reasons = self._no_reasons[:k]
-        if n_check:
-            bad = self.batch.warning[ids][:, _WARNINGS, 1].sum(axis=1) > 0
-            diverged[:] = check & (~healthy | bad)
-            if diverged.any():
-                reasons = reasons.copy()
-                step = self.physics_step[ix]
-                for r in np.flatnonzero(diverged).tolist():
-                    data = self.batch.get_data(int(ids[r]))
-                    expected = float(step[r] * self.dt_phys)
-                    reasons[r] = divergence(data, expected) or "simulation unstable"
-                r_pos[diverged] = r_force[diverged] = 0.0
-                r_div[:] = np.where(diverged, -c.divergence_penalty, 0.0)
-                reward[:] = r_pos + r_force + r_limit + r_div
-                terminated |= diverged
-                n_end = 1  # some env ends
+        if n_diverged:  # the full health test failed, or MuJoCo warned of a bad state
+            diverged[:] = diverging
+            reasons = reasons.copy()
+            step = self.physics_step[ix]
+            for r in np.flatnonzero(diverged).tolist():
+                data = self.batch.get_data(int(ids[r]))
+                expected = float(step[r] * self.dt_phys)
+                reasons[r] = divergence(data, expected) or "simulation unstable"
+            r_pos[diverged] = r_force[diverged] = 0.0
+            r_div[:] = np.where(diverged, -c.divergence_penalty, 0.0)
+            reward[:] = r_pos + r_force + r_limit + r_div
+            terminated |= diverged
+            n_end = 1  # some env ends
         if n_stale:  # MuJoCo reset it meanwhile: the plugin's kinematics are not this step's
             self._kinematics(ids[stale])
         metrics = {}
@@ -629,7 +624,7 @@ class EnvCore:
             metrics = dict.fromkeys(ended)  # a diverged env's: None
             metrics.update(self.episodes_metrics(ids[ends & ~diverged]))
         terms = dict(zip(REWARD_TERMS, (r_pos, r_force, r_limit, r_div), strict=True))
-        info = self._info_entries(ids, ix, terms, floats, flags, phase, reasons)
+        info = self._info_entries(ids, ix, terms, floats, flags, reasons)
         return StepResult(
             reward=reward,
             terms=terms,
@@ -803,15 +798,14 @@ class EnvCore:
         if result is not None:
             return result.info
         k = len(ids)
-        floats, flags, phase = np.zeros((9, k)), np.zeros((5, k), bool), np.empty(k, np.int64)
+        floats, flags = np.zeros((10, k)), np.zeros((5, k), bool)
         self._ids[:k] = ids
         self._lib.impedance2r_env_info(
-            self._layout_ref, k, self._ids_ptr, floats.ctypes.data, flags.ctypes.data,
-            phase.ctypes.data,
-        )  # fmt: skip
+            self._layout_ref, k, self._ids_ptr, floats.ctypes.data, flags.ctypes.data
+        )
         terms = dict(zip(REWARD_TERMS, floats[1:5], strict=True))
         ix = slice(None) if k == self.num_envs else ids
-        return self._info_entries(ids, ix, terms, floats, flags, phase, self._no_reasons[:k])
+        return self._info_entries(ids, ix, terms, floats, flags, self._no_reasons[:k])
 
     def _info_entries(
         self,
@@ -820,7 +814,6 @@ class EnvCore:
         terms: dict[str, np.ndarray],
         floats: np.ndarray,
         flags: np.ndarray,
-        phase: np.ndarray,
         reasons: np.ndarray,
     ) -> dict[str, np.ndarray]:
         """``infos``' dict from ``env_step.c``'s blocks (rows F_*, B_*) and the law's rows."""
@@ -830,7 +823,8 @@ class EnvCore:
         out["gains"] = ud[ix, p : p + self.config.law.dim]  # fancy index or copy: a new array
         if isinstance(ix, slice):
             out["gains"] = out["gains"].copy()
-        out["fn_sensor"], out["phase"], out["time"] = floats[7], phase, floats[8]
+        out["fn_sensor"], out["time"] = floats[7], floats[8]
+        out["phase"] = floats[9].view(np.int64)  # env_step.c writes int64 there
         out["in_contact"], out["in_window"], out["force_limit_exceeded"] = flags[:3]
         out["diverged"], out["reason"] = flags[3], reasons.copy()
         if self.config.action_mode == "offset":

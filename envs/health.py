@@ -10,7 +10,8 @@ import numpy as np
 
 from controllers.exceptions import MuJoCoWarning
 
-_WARNINGS = (
+#: MuJoCo's warnings that mean the simulation diverged.
+DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -55,7 +56,7 @@ def divergence(data: mujoco.MjData, expected_time: float | None = None) -> str |
             f"simulation unstable: MuJoCo reset the state (clock at {data.time:.3f} s, "
             f"expected {expected_time:.3f} s)"
         )
-    for warning in _WARNINGS:
+    for warning in DIVERGENCE_WARNINGS:
         if data.warning[warning].number > 0:
             return f"MuJoCo warning {warning.name} (simulation unstable) by t = {data.time:.3f} s"
     if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):

@@ -179,6 +179,8 @@ class EnvLayout(ctypes.Structure):
         ("s_fmeas", ctypes.c_int64),
         ("s_int0", ctypes.c_int64),
         ("s_kin", ctypes.c_int64),
+        ("nwarn", ctypes.c_int64),
+        ("warn_mask", ctypes.c_int64),
         *((name, ctypes.c_double) for name in ("dt", "max_speed", "force_limit", "limit_scale")),
         *(
             (name, ctypes.c_void_p)
@@ -197,6 +199,7 @@ class EnvLayout(ctypes.Structure):
                 "nenv",
             )
         ),
+        ("warning", ctypes.c_void_p),
     ]  # fmt: skip
 
 
@@ -205,9 +208,9 @@ def _declare_env_step(lib: ctypes.CDLL) -> None:
     layout = ctypes.POINTER(EnvLayout)
     ptr, i64 = ctypes.c_void_p, ctypes.c_int64
     lib.impedance2r_env_frame.restype = None
-    lib.impedance2r_env_frame.argtypes = [layout, i64, *(ptr,) * 8]
+    lib.impedance2r_env_frame.argtypes = [layout, i64, *(ptr,) * 7]
     lib.impedance2r_env_info.restype = None
-    lib.impedance2r_env_info.argtypes = [layout, i64, *(ptr,) * 4]
+    lib.impedance2r_env_info.argtypes = [layout, i64, *(ptr,) * 3]
     lib.impedance2r_env_kinematics.restype = None
     lib.impedance2r_env_kinematics.argtypes = [layout, i64, ptr]
     lib.impedance2r_env_observe.restype = None

@@ -31,6 +31,7 @@ typedef struct {
   int64_t site, root, nchain;
   int64_t chain[CHAIN_MAX];
   int64_t s_fmeas, s_int0, s_kin; /* columns of the law's row */
+  int64_t nwarn, warn_mask;         /* MuJoCo's warnings: how many, those that mean divergence */
   double dt, max_speed, force_limit, limit_scale; /* limit_scale = -penalty * dt */
   /* per env (index i) */
   int64_t *step, *n_steps, *contact, *ref_row, *phase_steps; /* phase_steps: (2, N) */
@@ -43,6 +44,7 @@ typedef struct {
   double *time, *qpos, *qvel, *law, *site_xpos, *subtree_com, *cdof;
   int64_t time_s, qpos_s, qvel_s, law_s, site_xpos_s, subtree_com_s, cdof_s;
   int64_t nenv;
+  const int32_t* warning; /* (N, nwarn, 2): mjData.warning's (lastinfo, number) per env */
 } env_layout;
 
 /* Env i's tip position and Jacobian from the bound site_xpos, subtree_com and cdof at its
@@ -75,16 +77,17 @@ void impedance2r_env_kinematics(const env_layout* L, int64_t k, const int64_t* i
 }
 
 /* Rows of a call's info blocks (EnvCore.step's StepResult; (rows, k), row-major): */
-enum { F_REWARD, F_POS, F_FORCE, F_LIMIT, F_DIV, F_FN, F_FD, F_FNS, F_TIME, F_ROWS };
+enum { F_REWARD, F_POS, F_FORCE, F_LIMIT, F_DIV, F_FN, F_FD, F_FNS, F_TIME, F_PHASE, F_ROWS };
 enum { B_CONTACT, B_WINDOW, B_OVER, B_DIVERGED, B_TERMINATED, B_ROWS };
-/* and of the internal flags (rows, N): */
-enum { G_CHECK, G_HEALTHY, G_FINITE, G_GRID_END, G_STALE, G_ROWS };
+/* and of the internal flags (rows, k): */
+enum { G_DIVERGING, G_GRID_END, G_STALE, G_ROWS };
 
 /* The info entries of env i (entry r of a call of k) that follow from its state: fn, f_d,
- * fn_sensor and time, the phase and whether the reward window is open, at its last physics
- * step (EnvCore.infos). */
+ * fn_sensor and time, the phase (row F_PHASE holds int64) and whether the reward window is
+ * open, at its last physics step (EnvCore.infos). */
 static void env_info(const env_layout* L, int64_t i, int64_t r, int64_t k, double* F,
-                     uint8_t* B, int64_t* phase) {
+                     uint8_t* B) {
+  int64_t* phase = (int64_t*)(F + F_PHASE * k);
   const int64_t step = L->step[i], n = L->n_steps[i], cols = L->nmax + 1;
   const int64_t last = step - 1 > 0 ? step - 1 : 0;
   F[F_FN * k + r] = L->fn_last[i];
@@ -97,29 +100,29 @@ static void env_info(const env_layout* L, int64_t i, int64_t r, int64_t k, doubl
 
 /* env_info of the envs ids[r], r < k (a reset's infos). */
 void impedance2r_env_info(const env_layout* L, int64_t k, const int64_t* ids, double* F,
-                          uint8_t* B, int64_t* phase) {
-  for (int64_t r = 0; r < k; r++) env_info(L, ids[r], r, k, F, B, phase);
+                          uint8_t* B) {
+  for (int64_t r = 0; r < k; r++) env_info(L, ids[r], r, k, F, B);
 }
 
 /* The frame of frame_skip physics steps just rolled out, for env ids[r], r < k: sd is
  * (k, fs, nsd), fn a scratch (k, fs). Writes the env's state (step, contact, force sensor,
  * last force and contact, the record) and per env of the call its info blocks before
  * divergence, F (F_ROWS, k) and B (B_ROWS, k): the reward and its terms, fn, f_d, fn_sensor,
- * time, whether it touched, its window, whether the force limit was exceeded, diverged (0),
- * terminated by the limit; phase (k,); and its flags G (G_ROWS, k): the cheap test's verdict
- * (check), the full test's (healthy), whether qpos and qvel are finite, whether the episode's
- * grid ends in this frame, whether the env still needs a position pass (stale). counts gets
- * how many envs to check, are stale, and end (terminated or at the grid's end).
+ * time, the phase, whether it touched, its window, whether the force limit was exceeded,
+ * diverged (0), terminated by the limit; and its flags G (G_ROWS, k): whether it diverged
+ * (the cheap test asked for the full one, envs.health.healthy, which failed, or MuJoCo warned
+ * of a bad state), whether the episode's grid ends in this frame, whether the env still needs
+ * a position pass (stale). counts gets how many envs diverged, are stale, and end
+ * (terminated or at the grid's end).
  *
  * An env with a finite state gets its tip kinematics here when the plugin computed them at
  * this frame's last step (laws.c's laws_advance, stamp S_KIN); otherwise (MuJoCo reset the
  * simulation meanwhile) it is stale: the caller runs the position pass and env_kinematics.
  * A non-finite state keeps its last kinematics. */
 void impedance2r_env_frame(const env_layout* L, int64_t k, const int64_t* ids, const double* sd,
-                           double* fn, double* F, uint8_t* B, int64_t* phase, uint8_t* G,
-                           int64_t* counts) {
+                           double* fn, double* F, uint8_t* B, uint8_t* G, int64_t* counts) {
   const int64_t fs = L->fs, nsd = L->nsd, nmax = L->nmax, cols = L->nmax + 1;
-  int64_t n_check = 0, n_stale = 0, n_end = 0;
+  int64_t n_diverging = 0, n_stale = 0, n_end = 0;
   for (int64_t r = 0; r < k; r++) {
     const int64_t i = ids[r];
     const double* s = sd + r * fs * nsd;
@@ -206,21 +209,24 @@ void impedance2r_env_frame(const env_layout* L, int64_t k, const int64_t* ids, c
     for (int64_t d = 0; d < L->nq; d++) finite &= isfinite(qp[d]) != 0;
     const int check = fabs(t - expected) > 0.5 * L->dt || !fast ||
                       step / L->check_every != s0 / L->check_every;
+    const int healthy = fabs(t - expected) <= 1e-9 + 1e-9 * expected && finite && fast;
+    const int32_t* w = L->warning + i * 2 * L->nwarn;
+    int warned = 0;
+    for (int64_t m = 0; m < L->nwarn; m++) warned |= ((L->warn_mask >> m) & 1) && w[2 * m + 1] > 0;
+    const int diverging = check && (!healthy || warned);
     const int grid_end = s0 < n && n <= step;
-    G[G_CHECK * k + r] = (uint8_t)check;
-    G[G_HEALTHY * k + r] = (uint8_t)(fabs(t - expected) <= 1e-9 + 1e-9 * expected && finite && fast);
-    G[G_FINITE * k + r] = (uint8_t)finite;
+    G[G_DIVERGING * k + r] = (uint8_t)diverging;
     G[G_GRID_END * k + r] = (uint8_t)grid_end;
     const int fresh = L->law[i * L->law_s + L->s_kin] == (double)step;
     if (finite && fresh) tip_kinematics(L, i);
     G[G_STALE * k + r] = (uint8_t)(finite && !fresh);
     L->pos_pending[i] = (uint8_t)(finite && fresh);
-    n_check += check;
+    n_diverging += diverging;
     n_stale += finite && !fresh;
     n_end += terminated || grid_end;
-    env_info(L, i, r, k, F, B, phase);
+    env_info(L, i, r, k, F, B);
   }
-  counts[0] = n_check;
+  counts[0] = n_diverging;
   counts[1] = n_stale;
   counts[2] = n_end;
 }
