@@ -1,6 +1,6 @@
 """Env steps per second of ``Impedance2R-v0``: single, Sync/AsyncVectorEnv, native, physics limit.
 
-    python benchmarks/env_speed.py [--task wide] [--seconds 2] [--repeats 2]
+    python benchmarks/env_speed.py [--task wide] [--seconds 2] [--repeats 2] [--pairs 5]
                                    [--sizes 1 16 64 256] [--async-max 64] [--json FILE]
     python benchmarks/env_speed.py --markdown docs/env_speed.json [--readme]
 
@@ -36,6 +36,11 @@ AsyncVectorEnv above ``--async-max`` envs is skipped: one Python process per env
 each). Physics steps/s = env steps/s x frame_skip (Impedance2R 10, Reacher 2). The physics
 floor is timed too: one ``mj_step`` of the env's model with its law running (best of
 ``--repeats``), and the env steps/s that the cores could reach doing nothing else.
+
+The target (native >= 0.8 of the limit at N = 64) is judged on ``--pairs`` adjacent timings
+of the two at N = 64 after the rounds, in alternating order: the median of the pairs' ratios.
+On a shared machine the limit alone moves by 10-20 % between minutes, so the best of each
+side, taken at different moments, is a noisier ratio than a pair timed back to back.
 
 ``--json`` writes the run's record; ``--markdown`` prints benchmarks/README.md's section of a
 record and ``--readme`` writes it between the section's markers
@@ -282,6 +287,18 @@ def measure(args: argparse.Namespace, command: str) -> dict:
                 best[config] = rate
                 if share is not None:
                     shares[n] = share
+    pairs = []  # adjacent (limit, native) timings at TARGET_N: a ratio per pair
+    if TARGET_N in sizes:
+        for k in range(args.pairs):  # the order alternates, so a drift hits both sides alike
+            timed = {}
+            for kind in ("limit", "native") if k % 2 == 0 else ("native", "limit"):
+                if kind == "limit":
+                    timed[kind] = time_limit(motion, TARGET_N, args.seconds, threads)
+                else:
+                    timed[kind] = time_config(
+                        IMPEDANCE, kind, TARGET_N, args.seconds, args.task, episode
+                    )[0]
+            pairs.append({**timed, "ratio": timed["native"] / timed["limit"]})
     t_step = physics_step_seconds(args.repeats, args.task)
 
     rows = [
@@ -333,6 +350,7 @@ def measure(args: argparse.Namespace, command: str) -> dict:
         "sizes": sizes,
         "physics_step_us": t_step * 1e6,
         "rows": rows,
+        "pairs": pairs,
         "ratios": ratios,
         "limit": check,
     }
@@ -393,15 +411,35 @@ def printed(record: dict) -> str:
         if n == TARGET_N:
             line += f" (target >= {LIMIT_TARGET:.2f} {_met(ratio >= LIMIT_TARGET)})"
         lines.append(line)
+    paired = _paired(record)
+    if paired is not None:
+        ratios_ = [p["ratio"] for p in record["pairs"]]
+        lines.append(
+            f"N={TARGET_N}, {len(ratios_)} adjacent (limit, native) pairs: native / physics limit "
+            f"median {paired:.2f} (range {min(ratios_):.2f}-{max(ratios_):.2f}; "
+            f"target >= {LIMIT_TARGET:.2f} {_met(paired >= LIMIT_TARGET)})"
+        )
     if TARGET_N in record["sizes"]:
         lines.append(
             f"targets at N={TARGET_N}: "
             f">= 10x single {_met(ratios[f'native_over_single_N{TARGET_N}'] >= 10)}, "
             f">= 5x async {_met(ratios.get(f'native_over_async_N{TARGET_N}', 0.0) >= 5)}, "
             f">= {LIMIT_TARGET:.2f} of the physics limit "
-            f"{_met(ratios[f'native_over_limit_N{TARGET_N}'] >= LIMIT_TARGET)}"
+            f"{_met(_target_ratio(record) >= LIMIT_TARGET)}"
         )
     return "\n".join(lines)
+
+
+def _paired(record: dict) -> float | None:
+    """The median of the adjacent pairs' ratios at TARGET_N (None: the record has none)."""
+    pairs = record.get("pairs") or []
+    return float(np.median([p["ratio"] for p in pairs])) if pairs else None
+
+
+def _target_ratio(record: dict) -> float:
+    """The ratio the target is judged on: the paired median, else best over best."""
+    paired = _paired(record)
+    return record["ratios"][f"native_over_limit_N{TARGET_N}"] if paired is None else paired
 
 
 def _rate(record: dict, kind: str, n: int) -> float:
@@ -418,12 +456,22 @@ def verdict(record: dict) -> str:
     by_n = {n: ratios[f"native_over_limit_N{n}"] for n in sizes}
     text = ""
     if TARGET_N in sizes:
-        r = by_n[TARGET_N]
+        r, paired = by_n[TARGET_N], _paired(record)
         text += (
-            f"At N = {TARGET_N} the native env steps {_rate(record, 'native', TARGET_N):,.0f} "
-            f"env steps/s against the physics limit's {_rate(record, 'limit', TARGET_N):,.0f}: "
-            f"{r:.2f} of the limit, target {LIMIT_TARGET:.2f} "
-            f"{'met' if r >= LIMIT_TARGET else 'missed'}. "
+            f"At N = {TARGET_N} the native env's best run steps "
+            f"{_rate(record, 'native', TARGET_N):,.0f} env steps/s against the physics limit's "
+            f"best, {_rate(record, 'limit', TARGET_N):,.0f}: {r:.2f} of the limit. "
+        )
+        if paired is not None:
+            n_pairs = len(record["pairs"])
+            text += (
+                f"Timed in {n_pairs} adjacent pairs, so that both sides of a ratio meet the "
+                f"same load, the ratio's median is {paired:.2f}. "
+            )
+        target = _target_ratio(record)
+        text += (
+            f"Target {LIMIT_TARGET:.2f} {'met' if target >= LIMIT_TARGET else 'missed'} "
+            f"({target:.2f}). "
         )
     low, high = min(by_n, key=by_n.get), max(by_n, key=by_n.get)
     if len(sizes) > 1:
@@ -499,6 +547,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seconds", type=float, default=2.0, help="length of one timed run [s]")
     p.add_argument("--repeats", type=int, default=2, help="timed runs per config (best kept)")
     p.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 64, 256], help="values of N")
+    p.add_argument(
+        "--pairs", type=int, default=5, help=f"adjacent (limit, native) timings at N={TARGET_N}"
+    )
     p.add_argument("--async-max", type=int, default=64, help="largest N for AsyncVectorEnv")
     p.add_argument("--json", type=Path, default=None, help="write the results here")
     p.add_argument("--markdown", type=Path, default=None, help="print a record's README section")
@@ -512,8 +563,8 @@ def main(argv: list[str] | None = None) -> int:
         else:
             print(markdown(record))
         return 0
-    if not args.seconds > 0 or args.repeats < 1 or min(args.sizes) < 1:
-        p.error("--seconds must be > 0, --repeats >= 1 and every size >= 1")
+    if not args.seconds > 0 or args.repeats < 1 or min(args.sizes) < 1 or args.pairs < 0:
+        p.error("--seconds must be > 0, --repeats >= 1, --pairs >= 0 and every size >= 1")
     command = "python benchmarks/env_speed.py " + " ".join(sys.argv[1:] if argv is None else argv)
     record = measure(args, command.strip())
     print(printed(record))
