@@ -320,7 +320,9 @@ class EnvCore:
         self._python_law = c.law.python_force is not None
         self._mode = _MODES[c.action_mode]
         lo, hi = np.array(c.bounds, dtype=float).T
-        self._lo, self._span = lo, hi - lo
+        self._lo, self._span = np.ascontiguousarray(lo), np.ascontiguousarray(hi - lo)
+        # every mode but the gains of a law with precomputed extras maps actions in C
+        self._native_actions = c.action_mode != "gains" or c.law.native_extra is None
         self._pos_col = sensor_slice(model, "tip_pos").start
         self._contact_col = sensor_slice(model, "wall_contact").start
         self._site = model.site("tip").id
@@ -485,6 +487,11 @@ class EnvCore:
         if warning.dtype != np.int32 or not warning.flags.c_contiguous:
             raise AssertionError("the batch's warning: not a contiguous int32 array")
         self._warning_counts = warning[:, :, 1]
+        mode = ("gains", "offset", "torque").index(c.action_mode)
+        L.act_mode, L.act_dim = mode, c.action_dim
+        L.act_col = (native.P_BASE, native.U_OFFX, native.U_EXTRA0)[mode]
+        L.act_scale = (0.0, c.max_offset, c.max_torque)[mode]
+        L.act_lo, L.act_span = self._lo.ctypes.data, self._span.ctypes.data
         L.warning, L.nwarn = warning.ctypes.data, warning.shape[1]
         L.warn_mask = sum(1 << int(w) for w in DIVERGENCE_WARNINGS)
         for name, arr in bound:  # rows of doubles, each row contiguous within
@@ -554,7 +561,8 @@ class EnvCore:
     def step(self, ids: np.ndarray, actions: np.ndarray) -> StepResult:
         """One env step of the envs ``ids``: ``frame_skip`` physics steps with the action held.
 
-        ``actions`` are (len(ids), action_dim) float64 in [-1, 1] (the caller checks them).
+        ``actions`` are (len(ids), action_dim) finite float64 (the caller checks them), clipped
+        to [-1, 1] here.
         What follows the rollout is ``env_step.c``'s ``impedance2r_env_frame``, per env of the
         call: the reward's force sensor (``envs.objective.ForceSensor``) on each physics
         step's normal force, the first contact, the episode record (one sample per physics
@@ -574,14 +582,17 @@ class EnvCore:
         every = k == self.num_envs
         sel = None if every else ids
         ix = slice(None) if every else ids  # every env: views, not copies
-        if c.action_mode == "gains":
-            gains = self._lo + (actions + 1.0) * 0.5 * self._span
+        self._ids[:k] = ids
+        if self._native_actions:  # clipped and mapped into the rows by env_step.c
+            a = np.ascontiguousarray(actions, dtype=np.float64)
+            self._lib.impedance2r_env_act(self._layout_ref, k, self._ids_ptr, a.ctypes.data)
+        else:  # a law with per-phase precomputed quantities (Law.native_block)
+            a = np.minimum(
+                np.maximum(actions, -1.0), 1.0
+            )  # np.clip's values, at a third of its cost
+            gains = self._lo + (a + 1.0) * 0.5 * self._span
             block = c.law.native_block(gains, c.scenario.control_period)
             ud[ix, native.P_BASE : native.P_BASE + block.shape[1]] = block
-        elif c.action_mode == "offset":
-            ud[ix, native.U_OFFX : native.U_OFFY + 1] = actions * c.max_offset
-        else:
-            ud[ix, native.U_EXTRA0 : native.U_EXTRA1 + 1] = actions * c.max_torque
         with quiet_mujoco():  # MuJoCo's warnings: one MuJoCoWarning per step call, counted
             if self._python_law:
                 sd, warned = self._rollout_python(ids, sel, self.physics_step[ix].copy())

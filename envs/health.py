@@ -70,6 +70,7 @@ def divergence(data: mujoco.MjData, expected_time: float | None = None) -> str |
 _quiet_lock = threading.Lock()
 _quiet_depth = 0
 _saved_config: mujoco.MjLogConfig | None = None
+_silent_config: mujoco.MjLogConfig | None = None  # logs to neither; made once
 
 
 class _Quiet:
@@ -78,14 +79,15 @@ class _Quiet:
     __slots__ = ()
 
     def __enter__(self) -> None:
-        global _quiet_depth, _saved_config
+        global _quiet_depth, _saved_config, _silent_config
         with _quiet_lock:
             if _quiet_depth == 0:
                 _saved_config = mujoco.MjLogConfig.get()
-                quiet = mujoco.MjLogConfig.get()
-                quiet.logto_console = False
-                quiet.logto_file = False
-                quiet.set()
+                if _silent_config is None:
+                    _silent_config = mujoco.MjLogConfig.get()
+                    _silent_config.logto_console = False
+                    _silent_config.logto_file = False
+                _silent_config.set()
             _quiet_depth += 1
 
     def __exit__(self, *exc: object) -> None:

@@ -337,8 +337,7 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         """
         self._check_open("step")
         a = finite_vector(action, self.action_space.shape[0], "action")
-        a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip's values, at a third of its cost
-        result = self._core.step(_ENV, a[None])
+        result = self._core.step(_ENV, a[None])  # clipped to [-1, 1] there
         self._sync_data()
         if self.render_mode is not None:
             self._trail.add(self._core.tip[0])

@@ -27,8 +27,9 @@ model (``Batch.set_models``).
 from __future__ import annotations
 
 import copy
+import functools
 import inspect
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -235,7 +236,6 @@ class Impedance2RVectorEnv(VectorEnv):
             raise ResetNeededError("call reset() before step() (as OrderEnforcing)")
         a = self._check_actions(actions)
         n = self.num_envs
-        truncated = np.zeros(n, bool)
         if not self._autoreset.any():  # the common case: every env steps
             result = self._core.step(self._all, a)
             rewards, terminated = result.reward, result.terminated  # new arrays each step
@@ -254,7 +254,9 @@ class Impedance2RVectorEnv(VectorEnv):
                 infos = self._infos(stepping, result)
             infos = _merge_infos(infos, self._infos(resetting, None), n)
         if self.max_episode_steps is not None:
-            truncated[:] = self._elapsed >= self.max_episode_steps  # a reset env's is 0
+            truncated = self._elapsed >= self.max_episode_steps  # a reset env's is 0
+        else:
+            truncated = np.zeros(n, bool)
         if self._trails is not None:  # the stepped envs with a finite state, as the single env
             core = self._core
             ok = np.isfinite(core.batch.qpos).all(axis=1) & np.isfinite(core.batch.qvel).all(axis=1)
@@ -401,7 +403,7 @@ class Impedance2RVectorEnv(VectorEnv):
         return self._rngs[i]
 
     def _check_actions(self, actions: object) -> np.ndarray:
-        """(N, n) float64 actions clipped to [-1, 1]; a bad one names its env."""
+        """(N, n) finite float64 actions (EnvCore.step clips them); a bad one names its env."""
         n, k = self.num_envs, self.config.action_dim
         a = real_values(actions, "actions", f"({n}, {k}) finite real numbers")
         if a.shape != (n, k):
@@ -417,7 +419,7 @@ class Impedance2RVectorEnv(VectorEnv):
                 f"finite numbers (NaN and inf are rejected; env {i} of {n}, "
                 f"{int(bad.sum())} bad in all; no env was stepped)",
             )
-        return np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip's values, at a third of its cost
+        return a  # EnvCore.step clips
 
     def _reset_envs(self, ids: np.ndarray, seeds: list[int | None]) -> None:
         """The single env's ``reset`` for the envs ``ids``: each env's generator (seeded by
@@ -445,9 +447,8 @@ class Impedance2RVectorEnv(VectorEnv):
         entries = self._core.infos(ids, result)
         if k == n:  # every env: the core's arrays as they are, every mask set
             masks = np.ones((len(entries), n), bool)  # one allocation, a row per key
-            out = {}
-            for mask, (key, values) in zip(masks, entries.items(), strict=True):
-                out[key], out[f"_{key}"] = values, mask
+            names = _info_names(tuple(entries))
+            out = dict(zip(names, _interleave(entries.values(), masks), strict=True))
         else:
             masks = np.zeros((len(entries), n), bool)
             masks[:, ids] = True
@@ -475,6 +476,16 @@ class Impedance2RVectorEnv(VectorEnv):
             view._sync_data()
             view._trail = copy.deepcopy(self._trails[i])  # the single env's trail, point for point
         return view
+
+
+@functools.cache
+def _info_names(keys: tuple[str, ...]) -> tuple[str, ...]:
+    """key, _key, ... in SyncVectorEnv's order."""
+    return tuple(name for key in keys for name in (key, f"_{key}"))
+
+
+def _interleave(values: Iterable[np.ndarray], masks: np.ndarray) -> list[np.ndarray]:
+    return [x for pair in zip(values, masks, strict=True) for x in pair]
 
 
 def _merge_infos(a: dict[str, Any], b: dict[str, Any], n: int) -> dict[str, Any]:

@@ -200,6 +200,10 @@ class EnvLayout(ctypes.Structure):
             )
         ),
         ("warning", ctypes.c_void_p),
+        *((name, ctypes.c_int64) for name in ("act_mode", "act_dim", "act_col")),
+        ("act_scale", ctypes.c_double),
+        ("act_lo", ctypes.c_void_p),
+        ("act_span", ctypes.c_void_p),
     ]  # fmt: skip
 
 
@@ -209,6 +213,8 @@ def _declare_env_step(lib: ctypes.CDLL) -> None:
     ptr, i64 = ctypes.c_void_p, ctypes.c_int64
     lib.impedance2r_env_frame.restype = None
     lib.impedance2r_env_frame.argtypes = [layout, i64, *(ptr,) * 7]
+    lib.impedance2r_env_act.restype = None
+    lib.impedance2r_env_act.argtypes = [layout, i64, ptr, ptr]
     lib.impedance2r_env_info.restype = None
     lib.impedance2r_env_info.argtypes = [layout, i64, *(ptr,) * 3]
     lib.impedance2r_env_kinematics.restype = None

@@ -45,6 +45,11 @@ typedef struct {
   int64_t time_s, qpos_s, qvel_s, law_s, site_xpos_s, subtree_com_s, cdof_s;
   int64_t nenv;
   const int32_t* warning; /* (N, nwarn, 2): mjData.warning's (lastinfo, number) per env */
+  /* the action's map into the law's row: mode 0 gains (lo + (a + 1) / 2 span into the
+   * parameters at act_col), 1 offset and 2 torque (a * act_scale into act_col, act_col + 1) */
+  int64_t act_mode, act_dim, act_col;
+  double act_scale;
+  const double *act_lo, *act_span;
 } env_layout;
 
 /* Env i's tip position and Jacobian from the bound site_xpos, subtree_com and cdof at its
@@ -229,6 +234,23 @@ void impedance2r_env_frame(const env_layout* L, int64_t k, const int64_t* ids, c
   counts[0] = n_diverging;
   counts[1] = n_stale;
   counts[2] = n_end;
+}
+
+/* The actions a (k, act_dim) of envs ids[r], finite (the caller checks), clipped to [-1, 1]
+ * and mapped into the law's rows: numpy's order of operations, so the same bits as
+ * EnvCore's numpy path (np.minimum(np.maximum(a, -1), 1), then lo + (a + 1) * 0.5 * span). */
+void impedance2r_env_act(const env_layout* L, int64_t k, const int64_t* ids, const double* a) {
+  const int64_t d = L->act_dim;
+  for (int64_t r = 0; r < k; r++) {
+    double* row = L->law + ids[r] * L->law_s + L->act_col;
+    for (int64_t j = 0; j < d; j++) {
+      double x = a[r * d + j];
+      x = x > -1.0 ? x : -1.0;
+      x = x < 1.0 ? x : 1.0;
+      row[j] = L->act_mode == 0 ? L->act_lo[j] + (x + 1.0) * 0.5 * L->act_span[j]
+                                : x * L->act_scale;
+    }
+  }
 }
 
 static double finite_or_zero(double x) { return isfinite(x) ? x : 0.0; }
