@@ -280,6 +280,16 @@ def test_tasks_speed_section_is_its_record():
         assert c["bare"] == c["controlled"] > r["steps"] // 3, r
 
 
+def test_env_step_costs_section_is_its_record():
+    bench = _benchmark("env_step_costs")
+    record = json.loads((DOCS / "benchmarks" / "env_step_costs.json").read_text())
+    page = (ROOT / "benchmarks" / "README.md").read_text()
+    assert bench.with_section(page, record) == page
+    us = record["us_per_vector_step"]
+    assert set(us) == set(bench.KINDS)
+    assert us["env_rollout"] < us["env_step"]  # the rollout is a part of the step
+
+
 def test_env_speed_section_is_its_record():
     bench = _benchmark("env_speed")
     record = json.loads((DOCS / "env_speed.json").read_text())
