@@ -298,6 +298,7 @@ def test_env_speed_section_is_its_record():
     # The hand-written prose around the block states no measured figure (the block does).
     section = page.split("## Environment speed", 1)[1].split("\n## ", 1)[0]
     prose = section.split(bench.BEGIN, 1)[0] + section.split(bench.END, 1)[1]
+    prose = re.sub(r"<!-- ([\w-]+):begin -->.*?<!-- \1:end -->", "", prose, flags=re.S)  # blocks
     measured = re.findall(r"\b\d[\d,.]*\s*(?:x|%|us|µs|s|k|steps/s)\b", prose)
     assert not measured, measured
     # The physics limit steps the controlled motion: its open-loop replay follows every
