@@ -587,9 +587,7 @@ class EnvCore:
             a = np.ascontiguousarray(actions, dtype=np.float64)
             self._lib.impedance2r_env_act(self._layout_ref, k, self._ids_ptr, a.ctypes.data)
         else:  # a law with per-phase precomputed quantities (Law.native_block)
-            a = np.minimum(
-                np.maximum(actions, -1.0), 1.0
-            )  # np.clip's values, at a third of its cost
+            a = np.minimum(np.maximum(actions, -1.0), 1.0)  # np.clip's values, a third the cost
             gains = self._lo + (a + 1.0) * 0.5 * self._span
             block = c.law.native_block(gains, c.scenario.control_period)
             ud[ix, native.P_BASE : native.P_BASE + block.shape[1]] = block
@@ -600,7 +598,6 @@ class EnvCore:
                 sd, warned = self._rollout(ids, sel, fs, self._sd_out if every else None)
         if warned is not None:
             report_warnings(warned, self.caller, stacklevel=4)  # the user's call of step
-        self._ids[:k] = ids
         sd_ptr = self._sd_ptr if sd is self._sd_out["sensordata"] else _address(sd)
         # The step's info blocks (new arrays each step: their rows are the infos callers keep).
         floats, flags = np.empty((10, k)), np.empty((5, k), bool)  # F_* and B_* rows
