@@ -11,7 +11,9 @@
 // as a passive force (which it does not add). The law runs at the control rate: on the first
 // physics step of each control period it reads the sensors, computes the joint torques and
 // holds them (zero-order hold) in ctrl until the next period. A repeated call at the same
-// physics step (mj_forward for rendering, a reset) changes nothing.
+// physics step (mj_forward for rendering, a reset) changes nothing. After each step's
+// integration MuJoCo calls it once more (advance): in an env's row (U_FRAME > 0) it computes
+// the tip's kinematics at the state an env step ends in (laws_advance, below).
 //
 // Sensing, per control period (all seeded, counter-based: the same seed gives the same
 // noise whatever the batch position or thread count):
