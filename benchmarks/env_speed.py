@@ -533,10 +533,15 @@ def markdown(record: dict) -> str:
     )
 
 
+def replace_block(readme: str, begin: str, end: str, text: str) -> str:
+    """``readme`` with the block between the markers ``begin`` and ``end`` replaced by ``text``."""
+    head, rest = readme.split(begin, 1)
+    return head + begin + "\n" + text + "\n" + end + rest.split(end, 1)[1]
+
+
 def with_section(readme: str, record: dict) -> str:
     """``readme`` with its generated block replaced by ``markdown(record)``."""
-    head, rest = readme.split(BEGIN, 1)
-    return head + BEGIN + "\n" + markdown(record) + "\n" + END + rest.split(END, 1)[1]
+    return replace_block(readme, BEGIN, END, markdown(record))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -148,8 +148,7 @@ def markdown(record: dict) -> str:
 
 def with_section(readme: str, record: dict) -> str:
     """``readme`` with its generated block replaced by ``markdown(record)``."""
-    head, rest = readme.split(BEGIN, 1)
-    return head + BEGIN + "\n" + markdown(record) + "\n" + END + rest.split(END, 1)[1]
+    return env_speed.replace_block(readme, BEGIN, END, markdown(record))
 
 
 def main(argv: list[str] | None = None) -> int:
