@@ -90,6 +90,7 @@ REWARD_TERMS: tuple[str, ...] = (
     "reward_force_limit",
     "reward_divergence",
 )
+_R_POS, _R_FORCE, _R_LIMIT, _R_DIV = REWARD_TERMS
 
 _STAGE_NONE = mujoco.mjtStage.mjSTAGE_NONE
 _STAGE_POS = mujoco.mjtStage.mjSTAGE_POS
@@ -389,6 +390,10 @@ class EnvCore:
         self._ids_ptr, self._sd_ptr = _address(self._ids), _address(self._sd_out["sensordata"])
         self._fn_ptr, self._flags_ptr = _address(self._fn), _address(self._flags)
         self._counts_ptr = _address(self._counts)
+        # MuJoCo's warning counters and the clocks before a rollout (impedance2r_env_warn_save)
+        self._warn_before = np.zeros((n, int(mujoco.mjtWarning.mjNWARNING)), np.int32)
+        self._t0 = np.zeros(n)
+        self._warn_ptr, self._t0_ptr = _address(self._warn_before), _address(self._t0)
         self._layout = native.EnvLayout()
         self._layout_ref = ctypes.byref(self._layout)
         self._bind_layout()
@@ -608,7 +613,8 @@ class EnvCore:
         reward, r_pos, r_force, r_limit, r_div = floats[:5]
         touched, _, over, diverged, terminated = flags
         n_diverged, n_stale, n_end = self._counts.tolist()
-        diverging, grid_end, stale = self._flags[: len(_FLAGS) * k].reshape(-1, k)
+        if n_diverged or n_stale or n_end:
+            diverging, grid_end, stale = self._flags[: len(_FLAGS) * k].reshape(-1, k)
         reasons = self._no_reasons[:k]
         if n_diverged:  # the full health test failed, or MuJoCo warned of a bad state
             diverged[:] = diverging
@@ -631,7 +637,7 @@ class EnvCore:
             ended = ids[ends].tolist()
             metrics = dict.fromkeys(ended)  # a diverged env's: None
             metrics.update(self.episodes_metrics(ids[ends & ~diverged]))
-        terms = dict(zip(REWARD_TERMS, (r_pos, r_force, r_limit, r_div), strict=True))
+        terms = {_R_POS: r_pos, _R_FORCE: r_force, _R_LIMIT: r_limit, _R_DIV: r_div}
         info = self._info_entries(ids, ix, terms, floats, flags, reasons)
         return StepResult(
             reward=reward,
@@ -684,11 +690,9 @@ class EnvCore:
         while ``Batch.rollout`` stops a simulation whose warnings rise: such an env (rare) is
         stepped on to the end of the frame, as one ``MjData`` would be.
         """
-        b = self.batch
-        every = sel is None
-        counts = self._warning_counts
-        before = counts.copy() if every else counts[ids]
-        t_start = self._time.copy() if every else self._time[ids]
+        b, k = self.batch, len(ids)
+        lib, ids_ptr = self._lib, self._ids_ptr  # step() wrote ids into self._ids
+        lib.impedance2r_env_warn_save(self._layout_ref, k, ids_ptr, self._warn_ptr, self._t0_ptr)
         if out is self._sd_out and sel is None and nstep == self.config.frame_skip:
             # Batch.rollout's own call on this core's buffers, without its per-call argument
             # checks (~20 us, half the physics at N = 1); mujoco is pinned (pyproject.toml),
@@ -701,11 +705,12 @@ class EnvCore:
         else:
             got = b.rollout(nstep, record=_RECORD, ids=sel, out=out)
         sd = got["sensordata"]
-        warned = (counts if every else counts[ids]) - before
-        if not warned.any():
+        if not lib.impedance2r_env_warn_changed(self._layout_ref, k, ids_ptr, self._warn_ptr):
             return sd, None
+        before, t_start = self._warn_before[:k].copy(), self._t0[:k].copy()
         clock = got[_TIME][..., 0]
-        for r in np.flatnonzero((warned > 0).any(axis=1)).tolist():
+        rose = (self._warning_counts[ids] - before > 0).any(axis=1)
+        for r in np.flatnonzero(rose).tolist():
             i = np.array([ids[r]])
             for _ in range(nstep):
                 moved = np.flatnonzero(np.diff(np.concatenate([[t_start[r]], clock[r]])))
@@ -826,15 +831,21 @@ class EnvCore:
     ) -> dict[str, np.ndarray]:
         """``infos``' dict from ``env_step.c``'s blocks (rows F_*, B_*) and the law's rows."""
         p, ud = native.P_BASE, self.law_rows
-        out: dict[str, np.ndarray] = dict(terms)
-        out["fn"], out["f_d"] = floats[5], floats[6]
-        out["gains"] = ud[ix, p : p + self.config.law.dim]  # fancy index or copy: a new array
-        if isinstance(ix, slice):
-            out["gains"] = out["gains"].copy()
-        out["fn_sensor"], out["time"] = floats[7], floats[8]
-        out["phase"] = floats[9].view(np.int64)  # env_step.c writes int64 there
-        out["in_contact"], out["in_window"], out["force_limit_exceeded"] = flags[:3]
-        out["diverged"], out["reason"] = flags[3], reasons.copy()
+        gains = ud[ix, p : p + self.config.law.dim]  # fancy index or copy: a new array
+        out: dict[str, np.ndarray] = {
+            **terms,
+            "fn": floats[5],
+            "f_d": floats[6],
+            "gains": gains.copy() if isinstance(ix, slice) else gains,
+            "fn_sensor": floats[7],
+            "time": floats[8],
+            "phase": floats[9].view(np.int64),  # env_step.c writes int64 there
+            "in_contact": flags[0],
+            "in_window": flags[1],
+            "force_limit_exceeded": flags[2],
+            "diverged": flags[3],
+            "reason": reasons.copy(),
+        }
         if self.config.action_mode == "offset":
             out["offset"] = ud[ix, native.U_OFFX : native.U_OFFY + 1].copy()
         elif self.config.action_mode == "torque":

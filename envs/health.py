@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import threading
 import warnings
 
 import mujoco
 import numpy as np
 
+from controllers import native
 from controllers.exceptions import MuJoCoWarning
 
 #: MuJoCo's warnings that mean the simulation diverged.
@@ -67,36 +67,25 @@ def divergence(data: mujoco.MjData, expected_time: float | None = None) -> str |
     return None
 
 
-_quiet_lock = threading.Lock()
-_quiet_depth = 0
-_saved_config: mujoco.MjLogConfig | None = None
-_silent_config: mujoco.MjLogConfig | None = None  # logs to neither; made once
-
-
 class _Quiet:
-    """The context manager of ``quiet_mujoco`` (a class: entered on every env step)."""
+    """The context manager of ``quiet_mujoco`` (a class: entered on every env step). The
+    reference count and the saved configuration live in ``env_step.c`` (impedance2r_quiet_*),
+    one lock around both: two calls per block, where MjLogConfig's get and set were three
+    Python-level calls and a Python lock."""
 
-    __slots__ = ()
+    __slots__ = ("_enter", "_exit")
+
+    def __init__(self) -> None:
+        self._enter = self._exit = None
 
     def __enter__(self) -> None:
-        global _quiet_depth, _saved_config, _silent_config
-        with _quiet_lock:
-            if _quiet_depth == 0:
-                _saved_config = mujoco.MjLogConfig.get()
-                if _silent_config is None:
-                    _silent_config = mujoco.MjLogConfig.get()
-                    _silent_config.logto_console = False
-                    _silent_config.logto_file = False
-                _silent_config.set()
-            _quiet_depth += 1
+        if self._enter is None:  # the compiled library, loaded on first use
+            lib = native.library()
+            self._enter, self._exit = lib.impedance2r_quiet_enter, lib.impedance2r_quiet_exit
+        self._enter()
 
     def __exit__(self, *exc: object) -> None:
-        global _quiet_depth, _saved_config
-        with _quiet_lock:
-            _quiet_depth -= 1
-            if _quiet_depth == 0 and _saved_config is not None:
-                _saved_config.set()
-                _saved_config = None
+        self._exit()
 
 
 _QUIET = _Quiet()

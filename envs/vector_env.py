@@ -29,7 +29,7 @@ from __future__ import annotations
 import copy
 import functools
 import inspect
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -187,6 +187,10 @@ class Impedance2RVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, n_envs)
         self._core = EnvCore(c, n_envs, threads=self.threads)
         self._all = np.arange(n_envs)
+        # every env's info mask when every env has the entry: one read-only array that every
+        # such key of every step shares (no caller can change another's)
+        self._all_set = np.ones(n_envs, bool)
+        self._all_set.flags.writeable = False
         self._elapsed = np.zeros(n_envs, np.int64)
         self._autoreset = np.zeros(n_envs, bool)
         self._rngs: list[np.random.Generator | None] = [None] * n_envs
@@ -442,13 +446,13 @@ class Impedance2RVectorEnv(VectorEnv):
     def _infos(self, ids: np.ndarray, result: StepResult | None) -> dict[str, Any]:
         """The info arrays SyncVectorEnv builds from the single envs' infos of ``ids``: per key
         float64, int64, bool or object arrays (None where an env has no entry), each with its
-        own ``_key`` mask."""
+        ``_key`` mask (when every env has the key: one read-only all-True array, shared)."""
         n, k = self.num_envs, len(ids)
         entries = self._core.infos(ids, result)
-        if k == n:  # every env: the core's arrays as they are, every mask set
-            masks = np.ones((len(entries), n), bool)  # one allocation, a row per key
+        if k == n:  # every env: the core's arrays as they are, every mask set (read-only)
+            m = self._all_set
             names = _info_names(tuple(entries))
-            out = dict(zip(names, _interleave(entries.values(), masks), strict=True))
+            out = dict(zip(names, [x for v in entries.values() for x in (v, m)], strict=True))
         else:
             masks = np.zeros((len(entries), n), bool)
             masks[:, ids] = True
@@ -482,10 +486,6 @@ class Impedance2RVectorEnv(VectorEnv):
 def _info_names(keys: tuple[str, ...]) -> tuple[str, ...]:
     """key, _key, ... in SyncVectorEnv's order."""
     return tuple(name for key in keys for name in (key, f"_{key}"))
-
-
-def _interleave(values: Iterable[np.ndarray], masks: np.ndarray) -> list[np.ndarray]:
-    return [x for pair in zip(values, masks, strict=True) for x in pair]
 
 
 def _merge_infos(a: dict[str, Any], b: dict[str, Any], n: int) -> dict[str, Any]:

@@ -10,8 +10,10 @@ from __future__ import annotations
 import copy
 import dataclasses
 import os
+import threading
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -23,6 +25,7 @@ from controllers.exceptions import Impedance2RError, InvalidParameterError, MuJo
 from controllers.laws import get_law, register
 from controllers.validation import check_seed, check_threads
 from envs import Scenario, evaluate, get_task, simulate, task_objective
+from envs.health import quiet_mujoco
 from envs.impedance2r_env import EnvironmentClosedError, Impedance2REnv
 from envs.registration import ENV_ID, check_frame_skip
 from envs.vector_env import Impedance2RVectorEnv
@@ -234,6 +237,35 @@ def test_mujoco_warnings_become_one_python_warning(tmp_path, monkeypatch, capfd)
         simulate(DIVERGING, task.scenario, controller=task.controller)
     assert not os.path.exists(tmp_path / "MUJOCO_LOG.TXT")
     assert "WARNING" not in capfd.readouterr().err
+
+
+def test_quiet_mujoco_restores_the_users_log_config_nested_and_across_threads():
+    saved = mujoco.MjLogConfig.get()
+    try:
+        user = mujoco.MjLogConfig.get()
+        user.logto_console, user.logto_file, user.logfile = True, False, "mine.txt"
+        user.set()
+        with quiet_mujoco():
+            inside = mujoco.MjLogConfig.get()
+            assert not inside.logto_console and not inside.logto_file
+            with quiet_mujoco():
+                pass
+            assert not mujoco.MjLogConfig.get().logto_console  # the inner exit keeps it off
+
+        def enter_exit() -> None:
+            for _ in range(2000):
+                with quiet_mujoco():
+                    assert not mujoco.MjLogConfig.get().logto_console
+
+        threads = [threading.Thread(target=enter_exit) for _ in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        after = mujoco.MjLogConfig.get()
+        assert (after.logto_console, after.logto_file, after.logfile) == (True, False, "mine.txt")
+    finally:
+        saved.set()
 
 
 def test_env_steps_turn_mujoco_warnings_into_one_python_warning(tmp_path, monkeypatch, capfd):

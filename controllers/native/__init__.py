@@ -221,6 +221,12 @@ def _declare_env_step(lib: ctypes.CDLL) -> None:
     lib.impedance2r_env_kinematics.argtypes = [layout, i64, ptr]
     lib.impedance2r_env_observe.restype = None
     lib.impedance2r_env_observe.argtypes = [layout, ptr]
+    lib.impedance2r_env_warn_save.restype = None
+    lib.impedance2r_env_warn_save.argtypes = [layout, i64, ptr, ptr, ptr]
+    lib.impedance2r_env_warn_changed.restype = i64
+    lib.impedance2r_env_warn_changed.argtypes = [layout, i64, ptr, ptr]
+    lib.impedance2r_quiet_enter.restype = lib.impedance2r_quiet_exit.restype = None
+    lib.impedance2r_quiet_enter.argtypes = lib.impedance2r_quiet_exit.argtypes = []
 
 
 def library_path() -> Path:

@@ -13,7 +13,10 @@
  * ctypes Structure that mirrors env_layout field for field.
  */
 #include <math.h>
+#include <pthread.h>
 #include <stdint.h>
+
+#include <mujoco/mujoco.h>
 
 #define CHAIN_MAX 8
 
@@ -251,6 +254,56 @@ void impedance2r_env_act(const env_layout* L, int64_t k, const int64_t* ids, con
                                 : x * L->act_scale;
     }
   }
+}
+
+/* Before a rollout: the MuJoCo warning counters (nwarn) and the clock of envs ids[r], r < k,
+ * into before (k, nwarn) and t0 (k). */
+void impedance2r_env_warn_save(const env_layout* L, int64_t k, const int64_t* ids, int32_t* before,
+                               double* t0) {
+  for (int64_t r = 0; r < k; r++) {
+    const int32_t* w = L->warning + ids[r] * 2 * L->nwarn;
+    for (int64_t m = 0; m < L->nwarn; m++) before[r * L->nwarn + m] = w[2 * m + 1];
+    t0[r] = L->time[ids[r] * L->time_s];
+  }
+}
+
+/* After it: how many of those envs' counters differ from before (MuJoCo warned; a reset may
+ * also lower a counter). */
+int64_t impedance2r_env_warn_changed(const env_layout* L, int64_t k, const int64_t* ids,
+                                     const int32_t* before) {
+  int64_t changed = 0;
+  for (int64_t r = 0; r < k; r++) {
+    const int32_t* w = L->warning + ids[r] * 2 * L->nwarn;
+    int differ = 0;
+    for (int64_t m = 0; m < L->nwarn; m++) differ |= before[r * L->nwarn + m] != w[2 * m + 1];
+    changed += differ;
+  }
+  return changed;
+}
+
+/* MuJoCo's log output (console and MUJOCO_LOG.TXT) off while at least one caller is inside
+ * (envs.health.quiet_mujoco): a reference count and the user's configuration under one lock,
+ * so nested and concurrent blocks restore it once, when the last one exits. */
+static pthread_mutex_t quiet_lock = PTHREAD_MUTEX_INITIALIZER;
+static int64_t quiet_depth = 0;
+static mjLogConfig quiet_saved;
+
+void impedance2r_quiet_enter(void) {
+  pthread_mutex_lock(&quiet_lock);
+  if (quiet_depth++ == 0) {
+    quiet_saved = mju_getLogConfig();
+    mjLogConfig silent = quiet_saved;
+    silent.logto_console = 0;
+    silent.logto_file = 0;
+    mju_setLogConfig(silent);
+  }
+  pthread_mutex_unlock(&quiet_lock);
+}
+
+void impedance2r_quiet_exit(void) {
+  pthread_mutex_lock(&quiet_lock);
+  if (quiet_depth > 0 && --quiet_depth == 0) mju_setLogConfig(quiet_saved);
+  pthread_mutex_unlock(&quiet_lock);
 }
 
 static double finite_or_zero(double x) { return isfinite(x) ? x : 0.0; }
