@@ -67,6 +67,9 @@ import numpy as np
 import envs  # registers Impedance2R-v0
 from envs.vector_env import default_threads
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_blocks import replace_block  # the sibling module
+
 IMPEDANCE, REACHER = "Impedance2R-v0", "Reacher-v5"
 FRAME_SKIP = {IMPEDANCE: 10, REACHER: 2}
 #: The issue's target at N = 64: native env steps/s over the physics limit's.
@@ -531,12 +534,6 @@ def markdown(record: dict) -> str:
             verdict(record),
         ]
     )
-
-
-def replace_block(readme: str, begin: str, end: str, text: str) -> str:
-    """``readme`` with the block between the markers ``begin`` and ``end`` replaced by ``text``."""
-    head, rest = readme.split(begin, 1)
-    return head + begin + "\n" + text + "\n" + end + rest.split(end, 1)[1]
 
 
 def with_section(readme: str, record: dict) -> str:

@@ -38,6 +38,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import env_speed  # the sibling script: its task, motions and limit
+from readme_blocks import replace_block  # the sibling module
 
 from envs.vector_env import default_threads
 
@@ -148,7 +149,7 @@ def markdown(record: dict) -> str:
 
 def with_section(readme: str, record: dict) -> str:
     """``readme`` with its generated block replaced by ``markdown(record)``."""
-    return env_speed.replace_block(readme, BEGIN, END, markdown(record))
+    return replace_block(readme, BEGIN, END, markdown(record))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,12 +22,16 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
 import mujoco
 import mujoco.rollout
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_blocks import replace_block  # the sibling module
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "benchmarks" / "README.md"
@@ -200,8 +204,7 @@ def markdown(record: dict) -> str:
 
 def with_section(readme: str, record: dict) -> str:
     """``readme`` with its generated block replaced by ``markdown(record)``."""
-    head, rest = readme.split(BEGIN, 1)
-    return head + BEGIN + "\n" + markdown(record) + "\n" + END + rest.split(END, 1)[1]
+    return replace_block(readme, BEGIN, END, markdown(record))
 
 
 def main() -> None:

@@ -21,6 +21,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_blocks import replace_block  # the sibling module
+
 HERE = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- single-env-trees:begin -->", "<!-- single-env-trees:end -->"
 
@@ -75,17 +78,16 @@ def table(record: dict) -> str:
 
 
 def section(record: dict) -> str:
-    """The README block of a record (between the markers)."""
+    """The README block of a record (what goes between the markers)."""
     return (
-        f"{BEGIN}\nCommand (base: {record['base_commit']}):\n\n```\n{record['command']}\n```\n\n"
-        f"```\n{table(record)}\n```\n{END}"
+        f"Command (base: {record['base_commit']}):\n\n```\n{record['command']}\n```\n\n"
+        f"```\n{table(record)}\n```"
     )
 
 
 def with_section(readme: str, record: dict) -> str:
     """``readme`` with its block replaced by the record's."""
-    head, rest = readme.split(BEGIN, 1)
-    return head + section(record) + rest.split(END, 1)[1]
+    return replace_block(readme, BEGIN, END, section(record))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -32,6 +32,7 @@ import mujoco.rollout
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_blocks import replace_block  # the sibling module
 from rollout import best_of, open_loop  # benchmarks/rollout.py
 
 #: The issue's targets: evaluate per step over bare physics per step.
@@ -220,8 +221,7 @@ def markdown(record: dict) -> str:
 
 def with_section(readme: str, record: dict) -> str:
     """``readme`` with its generated block replaced by ``markdown(record)``."""
-    head, rest = readme.split(BEGIN, 1)
-    return head + BEGIN + "\n" + markdown(record) + "\n" + END + rest.split(END, 1)[1]
+    return replace_block(readme, BEGIN, END, markdown(record))
 
 
 def main(argv: list[str] | None = None) -> None:
