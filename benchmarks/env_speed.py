@@ -423,14 +423,25 @@ def printed(record: dict) -> str:
             f"target >= {LIMIT_TARGET:.2f} {_met(paired >= LIMIT_TARGET)})"
         )
     if TARGET_N in record["sizes"]:
+        single, ceiling = ratios[f"native_over_single_N{TARGET_N}"], _ceiling(record)
         lines.append(
             f"targets at N={TARGET_N}: "
-            f">= 10x single {_met(ratios[f'native_over_single_N{TARGET_N}'] >= 10)}, "
             f">= 5x async {_met(ratios.get(f'native_over_async_N{TARGET_N}', 0.0) >= 5)}, "
             f">= {LIMIT_TARGET:.2f} of the physics limit "
-            f"{_met(_target_ratio(record) >= LIMIT_TARGET)}"
+            f"{_met(_target_ratio(record) >= LIMIT_TARGET)}; native / single {single:.1f}x "
+            + (
+                f"(an older >= 10x single is out of reach on these cores: physics alone allows "
+                f"{ceiling:.1f}x the single env)"
+                if ceiling < 10
+                else f"(>= 10x single {_met(single >= 10)})"
+            )
         )
     return "\n".join(lines)
+
+
+def _ceiling(record: dict) -> float:
+    """How many single envs' env steps/s the cores could step with no Python at all."""
+    return record["ratios"]["physics_ceiling_over_single"]
 
 
 def _paired(record: dict) -> float | None:
