@@ -366,3 +366,19 @@ def test_bad_arguments_are_named(kwargs, field):
     kwargs = {"num_envs": 2, **kwargs}
     with pytest.raises(InvalidParameterError, match=field):
         Impedance2RVectorEnv(**kwargs)
+
+
+def test_a_key_every_env_has_shares_one_read_only_mask_and_values_stay_the_callers():
+    env = Impedance2RVectorEnv(3)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    *_, first = env.step(env.action_space.sample())
+    *_, second = env.step(env.action_space.sample())
+    for info in (first, second):
+        assert info["_fn"].all() and info["_fn"] is info["_time"]
+        with pytest.raises(ValueError, match="read-only"):
+            info["_fn"][0] = False
+    # the values are each step's own arrays: the next step does not overwrite the kept ones
+    assert first["time"] is not second["time"]
+    assert np.all(first["time"] < second["time"])
+    env.close()
