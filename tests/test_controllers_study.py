@@ -56,7 +56,10 @@ def test_the_published_page_is_its_record():
     }
     rows.sort(key=lambda r: order[(r["task"], r["law"])])
     command = "python -m experiments.studies.controllers --evals 3000"
-    assert cs.page(rows, command) == (docs / "controllers.md").read_text()
+    band = cs.read_band(docs / "band_search" / "band_search.json")
+    assert band is not None, "the verdict answers from the band search's record"
+    assert cs.page(rows, command, band) == (docs / "controllers.md").read_text()
+    assert "\n".join(band["verdict"]) in (docs / "controllers.md").read_text()
 
 
 def test_a_published_optimum_reproduces_on_today_s_physics():

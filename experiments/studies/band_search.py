@@ -34,25 +34,49 @@ from typing import Any
 
 import numpy as np
 
-from controllers.laws import LAWS
 from experiments.league.suite import DerivedTask
+from experiments.studies.controllers import BAND_HALF_WIDTH, STUDY_LAWS, TRACKING
 
 __all__ = [
     "BAND_HALF_WIDTH",
+    "PHYSICS_MOVES",
     "STUDY_LAWS",
     "TRACKING",
     "BandTask",
     "band_record",
     "criterion",
     "main",
+    "moved",
     "render",
+    "verdict",
 ]
 
-#: The band's half width [N] and the largest path error [m] the criterion normalises by.
-BAND_HALF_WIDTH, TRACKING = 1.0, 0.005
-#: The laws searched: every registered one, and the phased force law (15 parameters).
-STUDY_LAWS: tuple[str, ...] = (*LAWS, "force_impedance.phased")
+# The band's half width [N] and the largest path error [m] the criterion normalises by, and
+# the laws searched: the controllers study's, whose verdict this study answers.
 TASK = "realistic"
+#: Where each law's best point is scored again, the physics moved within reason (the contact
+#: study's moves, docs/contact.md): a point that holds the band only at the nominal physics
+#: would be an artefact of it.
+PHYSICS_MOVES: tuple[str, ...] = (
+    "dt/2",
+    "solref timeconst x0.5 (stiffer)",
+    "solref timeconst x2 (softer)",
+    "solref dampratio 0.7",
+    "solref dampratio 1.5",
+)
+
+
+def moved(scenario: Any, move: str) -> Any:
+    """``scenario`` with one of ``PHYSICS_MOVES`` applied."""
+    tc, zeta = scenario.solref
+    changes = {
+        "dt/2": {"timestep": scenario.timestep / 2},
+        "solref timeconst x0.5 (stiffer)": {"solref": (tc / 2, zeta)},
+        "solref timeconst x2 (softer)": {"solref": (tc * 2, zeta)},
+        "solref dampratio 0.7": {"solref": (tc, 0.7)},
+        "solref dampratio 1.5": {"solref": (tc, 1.5)},
+    }
+    return scenario.replace(**changes[move])
 
 
 def criterion(records: Sequence[Any], force: float) -> np.ndarray:
@@ -81,13 +105,14 @@ def figures(rec: Any, force: float) -> dict[str, Any]:
 class BandTask(DerivedTask):
     """``realistic`` with a law, its objective the band criterion c (what the league runs)."""
 
-    def records(self, x: np.ndarray, threads: int | None = None) -> list[Any]:
-        """Each candidate's record, in the order of ``x``."""
+    def records(self, x: np.ndarray, threads: int | None = None, scenario: Any = None) -> list[Any]:
+        """Each candidate's record, in the order of ``x`` (on ``scenario``: the task's)."""
         from envs import evaluate
 
         x = np.atleast_2d(np.asarray(x, dtype=float))
         seed = self.base.noise_seeds[0] if self.base.noise_seeds else None
-        _, recs = evaluate(x, self.scenario, controller=self.controller,
+        scenario = self.scenario if scenario is None else scenario
+        _, recs = evaluate(x, scenario, controller=self.controller,
                            feedforward=self.feedforward, threads=threads, records=len(x),
                            seed=seed)  # fmt: skip
         # records come best f_obj first: put each back at its candidate's row
@@ -141,24 +166,35 @@ def band_record(
                              "x": r["best_x"]})  # fmt: skip
         best = min(runs, key=lambda r: r["c"])
         task = tasks[name]
-        (rec,) = task.records(np.array([best["x"]]), threads=1)
+        x = np.array([best["x"]])
+        (rec,) = task.records(x, threads=1)
+        force = task.scenario.force
+        moves = {}
+        for move in PHYSICS_MOVES:
+            c = criterion(task.records(x, threads=1, scenario=moved(task.scenario, move)), force)
+            moves[move] = float(c[0]) if np.isfinite(c[0]) else None
         out[law] = {
             "dim": len(task.bounds),
             "runs": runs,
-            "best": {**best, **figures(rec, task.scenario.force)},
+            "best": {**best, **figures(rec, force)},
             "meets": bool(best["c"] <= 1.0),
             "runs_meeting": sum(r["c"] <= 1.0 for r in runs),
+            "best_c_moved": moves,
+            "holds_moved": all(c is not None and c <= 1.0 for c in moves.values()),
         }
-    return {
+    record = {
         "command": command,
         "task": TASK,
         "band_half_width_n": BAND_HALF_WIDTH,
         "tracking_m": TRACKING,
+        "physics_moves": list(PHYSICS_MOVES),
         "optimizers": list(optimizers),
         "seeds": seeds,
         "evals": evals,
         "laws": out,
     }
+    record["verdict"] = verdict(record)  # the lines the controllers page quotes
+    return record
 
 
 def _g(v: float | None, fmt: str = ".4g") -> str:
@@ -179,22 +215,37 @@ def render(record: Mapping[str, Any]) -> str:
         "run. c <= 1 holds the band and the tracking at once.",
         "",
         "| law | parameters | runs with c <= 1 | best c | its Fn band [N] | its max path error "
-        "[mm] | c per run (min, median, max) |",
-        "|---|---|---|---|---|---|---|",
+        "[mm] | c per run (min, median, max) | best point's c, physics moved (largest) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for law, e in record["laws"].items():
         cs = np.array([np.inf if r["c"] is None else r["c"] for r in e["runs"]], dtype=float)
         b = e["best"]
         band = "—" if b["fn_band"] is None else f"[{b['fn_band'][0]:.2f}, {b['fn_band'][1]:.2f}]"
         path = "—" if b["max_path_error_m"] is None else f"{1000 * b['max_path_error_m']:.2f}"
+        worst = _worst(e["best_c_moved"])
         lines.append(
             f"| `{law}` | {e['dim']} | {e['runs_meeting']} of {len(e['runs'])} | {_g(b['c'])} "
-            f"| {band} | {path} | {_g(cs.min())}, {_g(float(np.median(cs)))}, {_g(cs.max())} |"
+            f"| {band} | {path} | {_g(cs.min())}, {_g(float(np.median(cs)))}, {_g(cs.max())} "
+            f"| {_g(worst[1])} ({worst[0]}) |"
         )
-    can = [law for law, e in record["laws"].items() if e["meets"]]
-    cannot = [law for law, e in record["laws"].items() if not e["meets"]]
-    lines += [
-        "",
+    lines += ["", *record["verdict"], ""]
+    return "\n".join(lines)
+
+
+def _worst(moves: Mapping[str, float | None]) -> tuple[str, float | None]:
+    """The physics move with the largest c (None: diverged or never touched, the worst)."""
+    return max(moves.items(), key=lambda m: np.inf if m[1] is None else m[1])
+
+
+def verdict(record: Mapping[str, Any]) -> list[str]:
+    """Which laws can meet the band within the tracking, and which did not within the budget."""
+    laws = record["laws"]
+    can = [law for law, e in laws.items() if e["meets"]]
+    cannot = [law for law, e in laws.items() if not e["meets"]]
+    fragile = [law for law in can if not laws[law]["holds_moved"]]
+    moves = ", ".join(record["physics_moves"])
+    lines = [
         "- Can meet the band within the tracking: "
         + (", ".join(f"`{x}`" for x in can) if can else "none")
         + " (a run found a point with c <= 1).",
@@ -202,9 +253,24 @@ def render(record: Mapping[str, Any]) -> str:
         f"optimizer(s) x {record['seeds']} seeds: "
         + (", ".join(f"`{x}`" for x in cannot) if cannot else "none")
         + " (no run found one; not a proof that none exists).",
-        "",
     ]
-    return "\n".join(lines)
+    if can:
+        lines.append(
+            "- The best point of each law that can, scored again with the physics moved "
+            f"({moves}): "
+            + (
+                "every one still holds c <= 1."
+                if not fragile
+                else "c > 1 under some move for "
+                + ", ".join(
+                    f"`{x}` ({_worst(laws[x]['best_c_moved'])[0]}: "
+                    f"c = {_g(_worst(laws[x]['best_c_moved'])[1])})"
+                    for x in fragile
+                )
+                + "; the others still hold c <= 1."
+            )
+        )
+    return lines
 
 
 def write_page(record: Mapping[str, Any], out: Path) -> list[Path]:

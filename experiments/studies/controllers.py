@@ -160,8 +160,9 @@ def meets(fig: dict) -> bool:
     return ok_band and fig["max_path_error_m"] <= TRACKING
 
 
-def page(rows: list[dict], command: str) -> str:
-    """docs/controllers.md from the record."""
+def page(rows: list[dict], command: str, band: dict | None = None) -> str:
+    """docs/controllers.md from the record (``band``: the band search's record, which the
+    verdict answers from)."""
     out = [
         "# Which law holds the band?",
         "",
@@ -232,7 +233,7 @@ def page(rows: list[dict], command: str) -> str:
             f"{cells[0][0]} | {cells[0][1]}/{cells[0][2]} | {cells[1][0]} | "
             f"{cells[1][1]}/{cells[1][2]} | {div} | {', '.join(bounds) or '-'} |"
         )
-    out += ["", "## Verdict", "", *verdict([r for r in rows if not stale(r)])]
+    out += ["", "## Verdict", "", *verdict([r for r in rows if not stale(r)], band)]
     out += force_integral([r for r in rows if not stale(r)])
     return "\n".join(out) + "\n"
 
@@ -308,14 +309,28 @@ def laws_section() -> list[str]:
     return out
 
 
-def verdict(rows: list[dict]) -> list[str]:
-    """Which law meets the band while tracking on realistic, from the record."""
+def verdict(rows: list[dict], band: dict | None = None) -> list[str]:
+    """Which law meets the band while tracking on realistic: from the band search's record
+    (``band``: each law searched for the criterion itself), with this study's f_obj optima
+    beside it; without it, from those optima alone."""
     real = [r for r in rows if r["task"] == "realistic" and "nominal" in r]
     if not real:
         return ["(no `realistic` row on today's physics yet: see the stale rows above)"]
-    ok = [r["law"] for r in real if meets(r["nominal"])]
     lo_b, hi_b = 50.0 - BAND_HALF_WIDTH, 50.0 + BAND_HALF_WIDTH
     lines = []
+    if band is not None:
+        lines += [
+            "On `realistic`, each law searched for the criterion itself "
+            f"([`band_search.md`](band_search/band_search.md): "
+            f"max |Fn - F_d| <= {BAND_HALF_WIDTH:g} N and max path error <= "
+            f"{1e3 * TRACKING:g} mm as one minimax c <= 1, "
+            f"{', '.join(band['optimizers'])} x {band['seeds']} seeds x {band['evals']} "
+            "evaluations per law):",
+            *band["verdict"],
+            "",
+            "The f_obj optima of this page (Bees, one seed, tuned for Eq. 12, not for the band):",
+        ]
+    ok = [r["law"] for r in real if meets(r["nominal"])]
     if ok:
         lines.append(
             f"On `realistic`, {', '.join(f'`{x}`' for x in ok)} meet(s) Fn within "
@@ -323,8 +338,8 @@ def verdict(rows: list[dict]) -> list[str]:
         )
     else:
         lines.append(
-            f"On `realistic`, no law meets Fn within [{lo_b:g}, {hi_b:g}] N while "
-            f"tracking within {1e3 * TRACKING:g} mm at these budgets."
+            f"On `realistic`, no law's f_obj optimum meets Fn within [{lo_b:g}, {hi_b:g}] N "
+            f"while tracking within {1e3 * TRACKING:g} mm at these budgets."
         )
     for r in real:
         fig = r["nominal"]
@@ -365,6 +380,11 @@ def verdict(rows: list[dict]) -> list[str]:
     return lines
 
 
+def read_band(path: Path) -> dict | None:
+    """The band search's record (``experiments.studies.band_search``), None before it ran."""
+    return json.loads(path.read_text()) if path.exists() else None
+
+
 def read_rows(path: Path) -> list[dict]:
     """The finished rows (a line cut by a kill is skipped)."""
     return [row for _, row in read_jsonl(path)]
@@ -379,6 +399,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--laws", default=",".join(STUDY_LAWS))
     parser.add_argument("--quick", action="store_true", help="a short task (for tests)")
     parser.add_argument("--page", action="store_true", help="rewrite the page from the record")
+    parser.add_argument(
+        "--band-record",
+        type=Path,
+        default=Path("docs/band_search/band_search.json"),
+        help="the band search's record, which the verdict answers from (default: %(default)s)",
+    )
     parser.add_argument(
         "--drop-stale",
         action="store_true",
@@ -422,7 +448,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = read_rows(record)
     order = {(t, x): i for i, (t, x) in enumerate((t, x) for t in TASK_NAMES for x in STUDY_LAWS)}
     rows.sort(key=lambda r: order.get((r["task"], r["law"]), 1 << 30))
-    write_atomic(args.out.parent / "controllers.md", page(rows, command))
+    band = read_band(args.band_record)
+    write_atomic(args.out.parent / "controllers.md", page(rows, command, band))
     print(f"wrote {args.out.parent / 'controllers.md'}")
     return 0
 
