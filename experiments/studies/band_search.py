@@ -15,7 +15,10 @@ with Fn over the controllers study's force window (B -> C from 0.5 s after the f
 (``envs.metrics.max_position_error``); a rollout that diverges or never touches scores +inf.
 The constraints are the two terms, so c(x) <= 1 exactly when x meets both: a run that ends with
 c <= 1 is a point that holds the band, and a law "can meet it" when any run found one. A law
-none of whose runs did "did not within the budget": no proof that no such point exists.
+none of whose runs did "did not within the budget": no proof that no such point exists. Each
+law's best point is scored again with the physics moved (``PHYSICS_MOVES``: dt/2, solref's time
+constant halved and doubled, its damping ratio 0.7 and 1.5), and the verdict names a point that
+no longer holds c <= 1 there.
 
 The runs are the league's (``experiments.league.jobs.run_league``: one JSON line per run in
 ``OUT/results.jsonl``, resumable, Ray or in-process); the record ``OUT/band_search.json`` and
