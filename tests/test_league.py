@@ -439,3 +439,22 @@ def test_a_record_of_another_parameter_vector_is_stale_not_an_error():
         ("paper", "de", 1, 10),
         ("paper", "de", 2, 10),
     }
+
+
+def test_a_realistic_run_is_stale_beyond_its_cross_cpu_tolerance_only():
+    """On another CPU a realistic arm's f_obj moves in its last digits and more (chaotic
+    encoders, docs/reproducibility.md): a published run within the measured tolerance is not
+    stale there, one beyond it is; a noise-free arm keeps 1e-9."""
+    from envs import get_task
+
+    task = get_task("realistic@force_impedance")
+    tol = league.reproduction_rtol(task)
+    assert tol > 1e-6 and league.reproduction_rtol(get_task("paper")) == 1e-9
+    x = [2000.0, 150.0, 0.5, 50.0]
+    f = float(league.task_objective(task)(np.array([x]))[0])
+    rows = [
+        {"task": "realistic", "optimizer": "de", "seed": s, "evals": 10, "best_f": f * k,
+         "best_x": x}
+        for s, k in enumerate((1.0, 1 + tol / 2, 1 + 3 * tol))
+    ]  # fmt: skip
+    assert league.stale_keys(rows, {"realistic": task}, threads=1) == {("realistic", "de", 2, 10)}

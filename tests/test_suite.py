@@ -100,6 +100,29 @@ def test_f_star_is_unset_until_the_reference_runs_have_written_it(tmp_path):
         load_reference(SUITE_V1, path)
 
 
+def test_a_partial_reference_keeps_the_tasks_done_and_names_the_pending_ones(tmp_path):
+    names = list(SUITE_V1.task_names)
+    runs = [_run(j.task, j.optimizer, j.seed, j.evals, [[1, 9.0], [j.evals, 2.0 + j.seed]])
+            for j in reference_jobs(SUITE_V1)]  # fmt: skip
+    second = [r for r in runs if r["task"] == names[1]]
+    done = [r for r in runs if r["task"] == names[0]] + second[1:]
+    with pytest.raises(ReferenceMissingError, match="missing"):
+        reference_record(SUITE_V1, done)  # the default: every task or nothing
+    rec = reference_record(SUITE_V1, done, partial=True)
+    per_task = len(SUITE_V1.reference_optimizers) * len(SUITE_V1.reference_seeds)
+    assert set(rec["tasks"]) == {names[0]}
+    assert rec["pending"] == {names[1]: 1, **{n: per_task for n in names[2:]}}
+    with pytest.raises(ReferenceMissingError, match="no task"):
+        reference_record(SUITE_V1, [], partial=True)
+    path = tmp_path / "reference.json"
+    path.write_text(json.dumps(rec))
+    f_star = load_reference(SUITE_V1, path)
+    assert set(f_star) == {names[0]}
+    with pytest.raises(KeyError, match=names[1]):  # a scorecard of a pending task says so
+        sc.build_record([], SUITE_V1, f_star, tasks=[names[1]], optimizers=["bees"],
+                        budgets={"bees": SUITE_V1.budget})  # fmt: skip
+
+
 # ---------------------------------------------------------------------------- statistics
 
 
@@ -306,6 +329,30 @@ def test_a_toy_optimizer_gets_its_scorecard_in_one_run(toy, tmp_path):
         assert said in page, said
     assert "no verdict at 2 seeds, fewer than 5" in page and "` beats `" not in page
     assert (out / "ecdf.png").stat().st_size > 5000 and (out / "profile.png").stat().st_size > 5000
+
+
+def test_a_realistic_f_star_is_verified_to_its_cross_cpu_tolerance_not_to_1e_9(tmp_path):
+    """A realistic arm's rollout is chaotic in libm's last bits (docs/reproducibility.md): its
+    f* holds to the measured f_obj tolerance on another CPU, so verification allows that much
+    and no more."""
+    from experiments.studies.reproducibility import arm_of, tolerance
+
+    name = "realistic@force_impedance"
+    task = suite_tasks(SUITE_V1, [name])[name]
+    x = [2000.0, 150.0, 0.5, 50.0]  # inside its box
+    f = float(task_objective(task)(np.array([x]))[0])
+    tol = tolerance("f_obj", arm_of(task.scenario))
+    assert tol > 1e-6  # the encoders' arm: chaotic
+    path = tmp_path / "reference.json"
+    for factor, ok in ((1 + tol / 2, True), (1 + 3 * tol, False)):
+        rec = {"suite": "v1", "suite_hash": suite_hash(SUITE_V1),
+               "tasks": {name: {"f_star": f * factor, "x_star": x}}}  # fmt: skip
+        path.write_text(json.dumps(rec))
+        if ok:
+            assert load_reference(SUITE_V1, path, verify=[name]) == {name: f * factor}
+        else:
+            with pytest.raises(ReferenceMissingError, match="no longer reproduces"):
+                load_reference(SUITE_V1, path, verify=[name])
 
 
 def test_baselines_that_no_longer_reproduce_are_refused_before_anything_runs(toy, tmp_path, capsys):

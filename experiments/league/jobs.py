@@ -420,7 +420,8 @@ def _run_league(
 def stale_keys(
     records: Sequence[Mapping[str, Any]], tasks: Mapping[str, Task], threads: int | None = None
 ) -> set[tuple[str, str, int, int]]:
-    """Keys of finished runs whose ``best_x`` no longer scores their ``best_f`` (rel. 1e-9).
+    """Keys of finished runs whose ``best_x`` no longer scores their ``best_f`` (to
+    ``reproduction_rtol`` of the task).
 
     A record is a claim about the code it ran at: once the physics or the objective of its task
     changed, its numbers belong to another task and the run must be repeated. Every record's
@@ -439,9 +440,21 @@ def stale_keys(
             continue
         x = np.array([r["best_x"] for r in rows], dtype=float)
         now = task_objective(tasks[name], threads=threads or os.cpu_count() or 1)(x)
-        same = np.isclose(now, [r["best_f"] for r in rows], rtol=1e-9, atol=0.0)
+        rtol = reproduction_rtol(tasks[name])
+        same = np.isclose(now, [r["best_f"] for r in rows], rtol=rtol, atol=0.0)
         stale.update(_key(r) for r, ok in zip(rows, same, strict=True) if not ok)
     return stale
+
+
+def reproduction_rtol(task: Task) -> float:
+    """How closely a recorded f_obj of ``task`` must come out again: 1e-9, or the task's
+    measured cross-CPU tolerance of f_obj (``experiments.studies.reproducibility``) where that
+    is larger. A realistic arm's rollout is chaotic in libm's last bits, so on another CPU a
+    published number holds only to that tolerance, and a check at 1e-9 would call every run
+    there stale."""
+    from experiments.studies.reproducibility import arm_of, tolerance
+
+    return max(1e-9, tolerance("f_obj", arm_of(task.scenario)))
 
 
 def _key(record: Mapping[str, Any]) -> tuple[str, str, int, int]:

@@ -38,7 +38,13 @@ import numpy as np
 from controllers.exceptions import Impedance2RError, InvalidParameterError, UnknownNameError
 from envs import evaluate, get_task
 from experiments.io import write_json
-from experiments.league.jobs import Job, LeagueBusyError, run_league, task_objective
+from experiments.league.jobs import (
+    Job,
+    LeagueBusyError,
+    reproduction_rtol,
+    run_league,
+    task_objective,
+)
 from experiments.league.results import RESULTS_NAME, ResultsFile
 
 __all__ = [
@@ -324,21 +330,39 @@ def reference_jobs(suite: Suite, tasks: Sequence[str] | None = None) -> list[Job
     ]
 
 
-def reference_record(suite: Suite, records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+def reference_record(
+    suite: Suite, records: Sequence[Mapping[str, Any]], *, partial: bool = False
+) -> dict[str, Any]:
     """The reference record from the reference runs' results: f* per task and its provenance.
 
+    Args:
+        suite: the suite.
+        records: the reference runs' result lines.
+        partial: keep the tasks whose runs are all in, and list the others under ``pending``
+            (their number of missing runs); a scorecard of a pending task then says it has no
+            f* (the scorecards of the others can be written meanwhile).
+
     Raises:
-        ReferenceMissingError: a task with a reference run missing (names the runs).
+        ReferenceMissingError: a reference run missing (names one), unless ``partial``; with
+            it, no task complete yet.
     """
     wanted = {j.key for j in reference_jobs(suite)}
     got = {(r["task"], r["optimizer"], int(r["seed"]), int(r["evals"])): r for r in records}
     missing = sorted(wanted - set(got))
-    if missing:
+    if missing and not partial:
         raise ReferenceMissingError(
             f"{len(missing)} reference run(s) of suite {suite.version} missing, e.g. {missing[0]}"
         )
+    pending = {n: sum(k[0] == n for k in missing) for n in suite.task_names}
+    pending = {n: c for n, c in pending.items() if c}
+    if len(pending) == len(suite.task_names):
+        raise ReferenceMissingError(
+            f"no task of suite {suite.version} has all its reference runs yet, e.g. {missing[0]}"
+        )
     tasks = {}
     for name in suite.task_names:
+        if name in pending:
+            continue
         runs = [got[k] for k in sorted(wanted) if k[0] == name]
         best = min(runs, key=lambda r: float(r["best_f"]))
         if not np.isfinite(best["best_f"]):
@@ -363,6 +387,7 @@ def reference_record(suite: Suite, records: Sequence[Mapping[str, Any]]) -> dict
             f"({suite.reference_factor}x the suite's budget)"
         ),
         "tasks": tasks,
+        "pending": pending,
     }
 
 
@@ -375,7 +400,9 @@ def load_reference(
         suite: the suite.
         path: the record.
         verify: tasks whose ``x_star`` is rolled out again (one evaluation each): an f* that
-            no longer comes out (to 1e-9) belongs to a task that has changed since.
+            no longer comes out (to 1e-9, or to the task's measured cross-CPU tolerance of
+            f_obj, docs/reproducibility.md, where that is larger: a realistic arm's rollout
+            is chaotic in libm's last bits) belongs to a task that has changed since.
 
     Raises:
         ReferenceMissingError: no record there yet (the message gives the command that makes
@@ -403,7 +430,8 @@ def load_reference(
             if entry is None:
                 continue  # build_record names a task without f*
             now = float(task_objective(task)(np.array([entry["x_star"]], dtype=float))[0])
-            if not np.isclose(now, f_star[name], rtol=1e-9, atol=0.0):
+            rtol = reproduction_rtol(task)
+            if not np.isclose(now, f_star[name], rtol=rtol, atol=0.0):
                 raise ReferenceMissingError(
                     f"f* of {name} in {path} no longer reproduces on this code (recorded "
                     f"{f_star[name]!r}, its x_star now scores {now!r}): the task changed since; "
@@ -463,14 +491,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"suite reference: {err}", file=sys.stderr)
         return 1
     records = list(ResultsFile(args.runs / RESULTS_NAME).records())
-    try:
-        record = reference_record(suite, records)
-    except ReferenceMissingError as err:  # a --tasks subset: the record waits for the rest
-        print(f"suite reference: {err}; the record is written once every task has run")
+    try:  # a --tasks subset: f* of the tasks done, the others pending
+        record = reference_record(suite, records, partial=True)
+    except ReferenceMissingError as err:
+        print(f"suite reference: {err}; the record is written once a task has all its runs")
         return 0
     args.record.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.record, record)
     print(args.record)
+    if record["pending"]:
+        print(f"suite reference: f* pending for {', '.join(record['pending'])} (runs missing: "
+              f"{sum(record['pending'].values())}); the same command resumes them")  # fmt: skip
     return 0
 
 
