@@ -36,7 +36,10 @@ def test_meets_uses_each_walls_own_target():
     assert not cs.meets(fig | {"max_path_error_m": 0.006})
 
 
-@pytest.mark.parametrize("bad", [["--tasks", "paper"], ["--laws", "magic"], ["--evals", "0"]])
+@pytest.mark.parametrize(
+    "bad",
+    [["--tasks", "paper"], ["--laws", "magic"], ["--evals", "0"], ["--band-record", "/nope.json"]],
+)
 def test_bad_flags_are_usage_errors(bad, tmp_path):
     with pytest.raises(SystemExit) as err:
         cs.main([*bad, "--out", str(tmp_path / "x")])

@@ -38,6 +38,8 @@ TRAIN_WALLS, SCORE_WALLS = (0, 1, 2, 3, 4), tuple(range(10))
 #: The band (F_d +/- 1 N, [49, 51] N at 50 N: about the paper's Fig. 7 band) and the tracking a
 #: force-control engineer asks of a slide.
 BAND_HALF_WIDTH, TRACKING = 1.0, 0.005
+#: The band search's record (experiments.studies.band_search), which the verdict answers from.
+BAND_RECORD = Path("docs/band_search/band_search.json")
 QUICK = {"t_contact": 1.0, "t_push": 0.5, "t_slide": 1.5, "approach": 0.1, "c_above": 0.0}
 
 
@@ -391,7 +393,9 @@ def read_rows(path: Path) -> list[dict]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.studies.controllers", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--evals", type=int, default=3000, help="Bees budget per row (3000)")
     parser.add_argument("--seed", type=int, default=0, help="Bees seed")
     parser.add_argument("--out", type=Path, default=Path("docs/controllers"))
@@ -402,8 +406,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--band-record",
         type=Path,
-        default=Path("docs/band_search/band_search.json"),
-        help="the band search's record, which the verdict answers from (default: %(default)s)",
+        default=None,
+        help=f"the band search's record, which the verdict answers from (default: {BAND_RECORD}, "
+        "if it exists)",
     )
     parser.add_argument(
         "--drop-stale",
@@ -413,6 +418,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.evals < 1:
         parser.error("--evals must be >= 1")
+    if args.band_record is not None and not args.band_record.is_file():
+        parser.error(f"--band-record: no file {args.band_record}")
     tasks = [t for t in args.tasks.split(",") if t]
     laws = [x for x in args.laws.split(",") if x]
     for t in tasks:
@@ -448,7 +455,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = read_rows(record)
     order = {(t, x): i for i, (t, x) in enumerate((t, x) for t in TASK_NAMES for x in STUDY_LAWS)}
     rows.sort(key=lambda r: order.get((r["task"], r["law"]), 1 << 30))
-    band = read_band(args.band_record)
+    band = read_band(args.band_record or BAND_RECORD)
     write_atomic(args.out.parent / "controllers.md", page(rows, command, band))
     print(f"wrote {args.out.parent / 'controllers.md'}")
     return 0
