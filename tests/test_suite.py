@@ -424,3 +424,32 @@ def test_the_reference_command_writes_f_star_from_its_own_runs(tmp_path, monkeyp
     }
     assert load_reference(tiny, record) == {"paper": min(r["best_f"] for r in runs)}
     assert json.loads(record.read_text())["procedure"].startswith("f* of a task is the best")
+    # --record-only rewrites the record from the runs there and runs nothing (no lock taken)
+    record.unlink()
+    before = (tmp_path / "runs" / RESULTS_NAME).read_text()
+    assert suite_mod.main([*argv, "--record-only"]) == 0
+    assert load_reference(tiny, record) == {"paper": min(r["best_f"] for r in runs)}
+    assert (tmp_path / "runs" / RESULTS_NAME).read_text() == before
+    with pytest.raises(SystemExit) as err:  # no runs there: a usage error
+        suite_mod.main(["reference", "--runs", str(tmp_path / "none"), "--record",
+                        str(record), "--record-only"])  # fmt: skip
+    assert err.value.code == 2
+
+
+def test_the_published_reference_is_its_runs_and_its_f_star_still_comes_out():
+    """docs/suite_v1/reference.json: f* of every task whose reference runs are all in (the
+    others pending), from docs/suite_v1/reference/results.jsonl, each x_star rolled out again
+    to its task's cross-CPU tolerance."""
+    from pathlib import Path
+
+    home = Path(__file__).resolve().parents[1] / "docs" / "suite_v1"
+    published = json.loads((home / "reference.json").read_text())
+    runs = list(ResultsFile(home / "reference" / "results.jsonl").records())
+    again = reference_record(SUITE_V1, runs, partial=True)
+    assert again["tasks"] == published["tasks"]
+    assert again["pending"] == published.get("pending", {})
+    assert again["procedure"] == published["procedure"]
+    done = list(published["tasks"])
+    assert done, "no task has its f* yet"
+    f_star = load_reference(SUITE_V1, home / "reference.json", verify=done)
+    assert set(f_star) == set(done)

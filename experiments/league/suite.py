@@ -461,6 +461,8 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--address", help="Ray cluster address to join")
     where.add_argument("--no-ray", action="store_true", help="run in this process, no Ray")
     ref.add_argument("--workers", type=int, default=None, help="local Ray CPUs")
+    ref.add_argument("--record-only", action="store_true",
+                     help="only write the record from the runs there, running nothing")  # fmt: skip
     return p
 
 
@@ -479,17 +481,20 @@ def main(argv: list[str] | None = None) -> int:
     except UnknownNameError as err:
         parser.error(f"--tasks: {err}")
     try:
-        run_league(
-            jobs,
-            args.runs,
-            tasks=suite_tasks(suite, sorted({j.task for j in jobs})),
-            use_ray=not args.no_ray,
-            address=args.address,
-            workers=args.workers,
-        )
+        if not args.record_only:
+            run_league(
+                jobs,
+                args.runs,
+                tasks=suite_tasks(suite, sorted({j.task for j in jobs})),
+                use_ray=not args.no_ray,
+                address=args.address,
+                workers=args.workers,
+            )
     except LeagueBusyError as err:
         print(f"suite reference: {err}", file=sys.stderr)
         return 1
+    if not (args.runs / RESULTS_NAME).is_file():
+        parser.error(f"--runs: no {RESULTS_NAME} in {args.runs}")
     records = list(ResultsFile(args.runs / RESULTS_NAME).records())
     try:  # a --tasks subset: f* of the tasks done, the others pending
         record = reference_record(suite, records, partial=True)
