@@ -841,7 +841,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="times a row whose curve has not flattened trains on to twice its budget",
     )
     p.add_argument("--jobs", type=at_least(1), default=1, help="processes at a time")
-    p.add_argument("--out", type=Path, default=Path("results/rl"))
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("docs/rl/runs"),
+        help="the runs' folder (default %(default)s: tracked, so a run that spans sessions is "
+        "committed as it goes; its checkpoint/ folders are ignored)",
+    )
     p.add_argument("--docs", type=Path, default=Path("docs"))
     p.add_argument(
         "--section",
