@@ -453,3 +453,36 @@ def test_the_published_reference_is_its_runs_and_its_f_star_still_comes_out():
     assert done, "no task has its f* yet"
     f_star = load_reference(SUITE_V1, home / "reference.json", verify=done)
     assert set(f_star) == set(done)
+
+
+def _close(a: object, b: object, rel: float = 1e-9) -> bool:
+    """Two JSON values equal, floats to ``rel`` (a bootstrap's sums in another numpy build)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k], rel) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y, rel) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float) and isinstance(b, float):
+        return a == pytest.approx(b, rel=rel)
+    return a == b
+
+
+def test_the_published_scorecard_is_its_runs_and_the_page_its_record():
+    """docs/suite_v1/scorecard.*: rebuilt from the published runs and f* (no rollout), with the
+    record's own tasks, optimizers, budgets and quick-look sentences, it is the record; the page
+    is its rendering and says what it leaves out of the suite."""
+    from pathlib import Path
+
+    home = Path(__file__).resolve().parents[1] / "docs" / "suite_v1"
+    published = json.loads((home / "scorecard.json").read_text())
+    assert (home / "scorecard.md").read_text() == sc.render(published)
+    runs = list(ResultsFile(home / RESULTS_NAME).records())
+    f_star = load_reference(SUITE_V1, home / "reference.json")
+    again = sc.build_record(runs, SUITE_V1, f_star, tasks=published["tasks"],
+                            optimizers=published["optimizers"], budgets=published["budgets"],
+                            quick_look=published["quick_look"],
+                            command=published["command"])  # fmt: skip
+    assert _close(json.loads(json.dumps(sc.strict(again))), published)
+    assert published["optimizers"] == list(SUITE_V1.optimizers)
+    assert all(row["seeds"] == SUITE_V1.seeds for row in published["stats"]["all tasks"].values())
+    if published["tasks"] != list(SUITE_V1.task_names):  # a part of the suite says so first
+        assert published["quick_look"] and "A quick look, not the suite" in sc.render(published)
