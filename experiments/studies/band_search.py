@@ -246,7 +246,8 @@ def verdict(record: Mapping[str, Any]) -> list[str]:
     laws = record["laws"]
     can = [law for law, e in laws.items() if e["meets"]]
     cannot = [law for law, e in laws.items() if not e["meets"]]
-    fragile = [law for law in can if not laws[law]["holds_moved"]]
+    # each law that holds c <= 1 nominally but not under some move: its worst move
+    fragile = {x: _worst(laws[x]["best_c_moved"]) for x in can if not laws[x]["holds_moved"]}
     moves = ", ".join(record["physics_moves"])
     lines = [
         "- Can meet the band within the tracking: "
@@ -265,11 +266,7 @@ def verdict(record: Mapping[str, Any]) -> list[str]:
                 "every one still holds c <= 1."
                 if not fragile
                 else "c > 1 under some move for "
-                + ", ".join(
-                    f"`{x}` ({_worst(laws[x]['best_c_moved'])[0]}: "
-                    f"c = {_g(_worst(laws[x]['best_c_moved'])[1])})"
-                    for x in fragile
-                )
+                + ", ".join(f"`{x}` ({move}: c = {_g(c)})" for x, (move, c) in fragile.items())
                 + "; the others still hold c <= 1."
             )
         )
