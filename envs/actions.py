@@ -153,11 +153,25 @@ def as_scenario(scenario: object, task: Task, split: str) -> Scenario:
     """The env's scenario: ``scenario`` (a ``Scenario`` or a dict of its fields) or the task's.
 
     Raises:
-        InvalidParameterError: for anything else; UnknownNameError for a bad ``split``.
+        InvalidParameterError: for anything else, or a ``split`` other than ``"train"`` where
+            there is one wall (a fixed task, or an explicit scenario); UnknownNameError for a
+            bad ``split``.
     """
+    first = task.scenario_for(0, split)  # checks the split's name
+    if split != "train" and (scenario is not None or not task.randomized):
+        # A split picks a stream of random walls: on one wall it would be silently ignored.
+        raise InvalidParameterError(
+            "split",
+            split,
+            "'train' (the default) here: a split picks a randomized task's stream of walls, and "
+            + (
+                "an explicit scenario is one wall"
+                if scenario is not None
+                else f"task '{task.name}' has one wall"
+            ),
+        )
     if scenario is None:
-        return task.scenario_for(0, split)  # checks the split
-    task.scenario_for(0, split)
+        return first
     if isinstance(scenario, Mapping):
         unknown = sorted(set(map(str, scenario)) - {f.name for f in dataclasses.fields(Scenario)})
         if unknown:

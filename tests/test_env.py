@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import inspect
 import math
+import os
 import pickle
+import re
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -106,6 +110,28 @@ def test_human_mode_is_native_and_lazy():
     assert env.unwrapped.render_mode == "human" and env.render_mode == "human"
     assert env.unwrapped.mujoco_renderer.viewer is None  # no window before the first frame
     env.close()
+
+
+def test_human_mode_without_a_display_raises_a_clear_error_and_the_process_lives():
+    # Gymnasium's own MuJoCo envs abort the interpreter in glfw here; a checker or a script
+    # that tries every render mode must get an exception it can catch.
+    code = (
+        "import gymnasium as gym, envs\n"
+        "gym.register_envs(envs)\n"
+        "env = gym.make('Impedance2R-v0', render_mode='human')\n"
+        "try:\n"
+        "    env.reset(seed=0)\n"
+        "except RuntimeError as e:\n"
+        "    print('caught:', e)\n"
+        "print('alive')\n"
+    )
+    clean = {k: v for k, v in os.environ.items() if "DISPLAY" not in k}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=clean, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert "caught: render_mode='human' needs a display" in out.stdout
+    assert out.stdout.rstrip().endswith("alive")
 
 
 def test_pickles_through_ezpickle():
@@ -355,3 +381,11 @@ def test_reset_options_and_scenario_dict():
     env.reset(options={})
     with pytest.raises(ValueError):
         env.reset(options={"qpos": [0, 0]})
+
+
+def test_the_arguments_table_lists_every_constructor_argument():
+    wanted = set(inspect.signature(Impedance2REnv.__init__).parameters) - {"self"}
+    page = (Path(__file__).parents[1] / "docs" / "env.md").read_text()
+    table = page.split("### Arguments", 1)[1].split("####", 1)[0]
+    listed = {n for row in re.findall(r"^\| `([^`]+)`(?:, `([^`]+)`)?", table, re.M) for n in row}
+    assert wanted == listed - {""}

@@ -370,6 +370,31 @@ def test_arguments_no_item_names_get_clear_errors(make, field):
         make()
 
 
+@pytest.mark.parametrize(
+    ("make", "why"),
+    [
+        (lambda: Impedance2REnv(task="realistic", split="ood"), "task 'realistic' has one wall"),
+        (lambda: Impedance2RVectorEnv(2, task="paper", split="test"), "task 'paper' has one"),
+        (
+            lambda: Impedance2REnv(task="randomized", scenario=SHORT, split="test"),
+            "an explicit scenario is one wall",
+        ),
+    ],
+)
+def test_a_split_where_there_is_one_wall_is_refused_not_ignored(make, why):
+    with pytest.raises(InvalidParameterError, match=f"split.*{why}"):
+        make()
+
+
+def test_the_default_split_works_on_every_task_and_a_randomized_split_draws():
+    for task in ("paper", "realistic", "randomized"):
+        Impedance2REnv(task=task, split="train").close()
+    env = Impedance2REnv(task="randomized", split="ood")
+    env.reset(seed=4)
+    assert env.scenario == env.task.scenario_for(4, "ood") != env.task.scenario_for(4, "train")
+    env.close()
+
+
 def test_step_before_reset_is_gymnasiums_reset_needed_under_our_root():
     vec = Impedance2RVectorEnv(2, scenario=SHORT)
     with pytest.raises(gym.error.ResetNeeded) as err:
