@@ -75,16 +75,22 @@ def check_int(value: object, field: str, minimum: int = 0, maximum: int | None =
     return int(value)
 
 
-def check_seed(seed: object, field: str = "seed", required: bool = False) -> int:
+def check_seed(seed: object, field: str = "seed", required: bool = False, why: str = "") -> int:
     """A seed: an int in [0, 2**64) (None gives 0 unless ``required``).
 
     Every such seed gives its own noise (``controllers.native`` passes all 64 bits).
 
+    Args:
+        why: for a required seed, what it draws; a missing one's error says so.
+
     Raises:
         InvalidParameterError: naming ``field`` and the range.
     """
-    if seed is None and not required:
-        return 0
+    if seed is None:
+        if not required:
+            return 0
+        if why:
+            raise InvalidParameterError(field, seed, f"{SEED_RANGE}, required: {why}")
     if not is_integer(seed) or not 0 <= seed < SEED_END:
         raise InvalidParameterError(field, seed, SEED_RANGE)
     return int(seed)

@@ -24,7 +24,7 @@ from controllers.feedforward import check_feedforward
 from controllers.laws import DEFAULT_LAW, Law, get_law
 from controllers.validation import check_int, check_seed, check_threads
 from envs import engine
-from envs.engine import needs_seed
+from envs.engine import NOISE_SEED_WHY, needs_seed
 from envs.health import healthy, report_warnings
 from envs.metrics import SETTLE, ContactMetrics, contact_metrics, force_band, max_position_error
 from envs.model import (
@@ -125,7 +125,7 @@ def evaluate(
     scenario = scenario_or_default(scenario)
     threads = check_threads(threads)
     records = check_int(records, "records", 0)
-    noise_seed = check_seed(seed, required=needs_seed(scenario))
+    noise_seed = check_seed(seed, required=needs_seed(scenario), why=NOISE_SEED_WHY)
     f, kept = _evaluate_engine(batch, scenario, law, threads, records, noise_seed, feedforward)
     if records == 0:
         return f

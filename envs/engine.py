@@ -47,6 +47,13 @@ def needs_seed(scenario: Scenario) -> bool:
     return scenario.torque_noise > 0 or scenario.ft_noise > 0
 
 
+#: What a noisy scenario's seed draws, for the error of a missing one.
+NOISE_SEED_WHY = (
+    "the scenario draws torque or F/T noise (torque_noise, ft_noise > 0), so the numbers "
+    "depend on the seed (pass one, e.g. seed=0)"
+)
+
+
 def make_native_spec(
     scenario: Scenario,
     spec: mujoco.MjSpec | None = None,

@@ -15,7 +15,7 @@ from controllers.impedance import ImpedanceController
 from controllers.laws import DEFAULT_LAW, Law, get_law
 from controllers.validation import check_seed
 from envs import engine
-from envs.engine import needs_seed
+from envs.engine import NOISE_SEED_WHY, needs_seed
 from envs.health import (
     CHECK_EVERY,
     divergence,
@@ -178,7 +178,7 @@ def simulate(
         )
     params = batch[0]
     check_feedforward(feedforward)
-    noise_seed = check_seed(seed, required=needs_seed(scenario))
+    noise_seed = check_seed(seed, required=needs_seed(scenario), why=NOISE_SEED_WHY)
     if not isinstance(python_controller, bool | np.bool_):
         raise InvalidParameterError("python_controller", python_controller, "True or False")
     if model is not None and not isinstance(model, mujoco.MjModel):

@@ -123,6 +123,17 @@ def test_seeds_below_2_53_keep_their_noise():
     assert simulate((700, 40, 0), task.scenario, seed=np.uint64(3)).f_obj == a
 
 
+def test_a_noisy_scenario_without_a_seed_says_why_it_needs_one():
+    noisy = dataclasses.replace(SHORT, torque_noise=0.1)
+    for call in (
+        lambda: simulate((25, 3, 0), noisy),
+        lambda: evaluate([(25, 3, 0)], noisy),
+    ):
+        with pytest.raises(InvalidParameterError, match=r"seed=None.*required: .*torque_noise"):
+            call()
+    assert np.isfinite(simulate((25, 3, 0), SHORT).f_obj)  # a noiseless one needs none
+
+
 def test_every_64_bit_seed_is_its_own():
     assert native.normal(2**53, 5, 0) != native.normal(2**53 + 1, 5, 0)
     assert native.normal(2**64 - 1, 5, 0) != native.normal(0, 5, 0)
