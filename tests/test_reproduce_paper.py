@@ -137,6 +137,10 @@ def test_resume_refuses_other_settings(tmp_path):
         (["--resume", "--out", "/nonexistent/nowhere"], "--resume"),
         (["--evals", "many"], "--evals"),
         (["--task", "nowhere"], "paper, wide, realistic"),
+        (
+            ["--task", "realistic@admittance"],
+            "another law's tuning is python -m experiments.league",
+        ),
         (["--wide-evals", "4"], "--wide-evals"),
     ],
 )

@@ -180,7 +180,17 @@ def parse_args(argv: list[str] | None) -> Settings:
     if evals < TABLE1["n"]:
         p.error(f"--evals {evals} is invalid: at least {TABLE1['n']} (one initial population)")
     if a.task not in TASKS:
-        p.error(f"--task {a.task!r} is invalid: one of {', '.join(TASKS)}")
+        other_law = "@" in a.task and a.task.partition("@")[0] in TASKS
+        p.error(
+            f"--task {a.task!r} is invalid: one of {', '.join(TASKS)}"
+            + (
+                " (this job tunes the paper's law, with its k, b, i; another law's tuning is "
+                "python -m experiments.league --tasks TASK@LAW or "
+                "python -m experiments.studies.band_search)"
+                if other_law
+                else ""
+            )
+        )
     if wide != 0 and wide < TABLE1["n"]:
         p.error(f"--wide-evals {wide} is invalid: 0 or at least {TABLE1['n']}")
     feedforward = a.feedforward or get_task(a.task).feedforward
