@@ -94,6 +94,21 @@ def _check_max_episode_steps(value: object, task_end: int) -> int | None:
     return min(check_int(value, "max_episode_steps", 1), task_end)
 
 
+def _check_autoreset_mode(mode: object) -> None:
+    """Raises unless ``mode`` is NEXT_STEP: the other modes change what a step returns."""
+    try:
+        ok = AutoresetMode(mode) is AutoresetMode.NEXT_STEP
+    except ValueError:
+        ok = False
+    if not ok:
+        raise InvalidParameterError(
+            "autoreset_mode",
+            mode,
+            "AutoresetMode.NEXT_STEP ('NextStep'), this env's; for SAME_STEP or DISABLED use "
+            "gym.make_vec(..., vectorization_mode='sync', vector_kwargs={'autoreset_mode': ...})",
+        )
+
+
 def env_arguments(env_kwargs: Mapping[str, Any]) -> tuple[object, dict[str, Any]]:
     """``Impedance2REnv``'s (scenario, keyword arguments) for ``env_kwargs``, defaults filled.
 
@@ -121,6 +136,9 @@ class Impedance2RVectorEnv(VectorEnv):
             ``gym.make_vec``'s): the env step that reaches t_end; None: never.
         threads: the batch's threads (default: the cores this process may use).
         render_envs: the envs ``render()`` draws (default: all, as ``SyncVectorEnv``).
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (or ``"NextStep"``), the one this env
+            implements; taken so that ``make_vec``'s ``vector_kwargs`` of ``SyncVectorEnv``
+            work, and any other mode is refused (``vectorization_mode="sync"`` has them all).
         **env_kwargs: the arguments of ``Impedance2REnv`` (``task``, ``action_mode``,
             ``scenario``, ``controller``, ``fixed_gains``, ``frame_skip``, ``feedforward``,
             ...), checked as it checks them.
@@ -142,9 +160,11 @@ class Impedance2RVectorEnv(VectorEnv):
         max_episode_steps: int | str | None = None,
         threads: int | None = None,
         render_envs: Sequence[int] | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **env_kwargs: Any,
     ) -> None:
         n_envs = _check_num_envs(num_envs)
+        _check_autoreset_mode(autoreset_mode)
         if env_kwargs.get("render_mode") == "human":
             raise InvalidParameterError(
                 "render_mode",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import os
 import threading
 
@@ -404,6 +405,23 @@ def test_the_default_split_works_on_every_task_and_a_randomized_split_draws():
     env.reset(seed=4)
     assert env.scenario == env.task.scenario_for(4, "ood") != env.task.scenario_for(4, "train")
     env.close()
+
+
+def test_autoreset_mode_next_step_is_taken_and_the_others_are_refused():
+    from gymnasium.vector import AutoresetMode
+
+    make = functools.partial(
+        gym.make_vec, ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", scenario=SHORT
+    )
+    for ok in (AutoresetMode.NEXT_STEP, "NextStep"):
+        vec = make(autoreset_mode=ok)
+        assert vec.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+        vec.close()
+    for bad in (AutoresetMode.SAME_STEP, AutoresetMode.DISABLED, "same", 1):
+        with pytest.raises(
+            InvalidParameterError, match=r"autoreset_mode.*vectorization_mode='sync'"
+        ):
+            make(autoreset_mode=bad)
 
 
 def test_step_before_reset_is_gymnasiums_reset_needed_under_our_root():
