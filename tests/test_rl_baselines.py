@@ -193,3 +193,87 @@ def test_fixed_gains_rows_score_every_bees_seed(tmp_path, monkeypatch):
     assert fixed["paper optimum"]["seed_means"] == pytest.approx(
         [-fixed["paper optimum"]["gains"][0]]
     )
+
+
+# -- Bees budgets as prefixes of one run ---------------------------------------------------------
+def _bowl(spec, walls):  # a cheap f_obj over the paper box, minimum inside it
+    return lambda x: np.sum((x - np.array([3.0, 1.0, 0.2])) ** 2, axis=1)
+
+
+def test_a_bees_budget_is_the_prefix_of_a_longer_run_with_its_schedule(tmp_path, monkeypatch):
+    monkeypatch.setattr(rb, "_bees_objective", _bowl)
+    # both resolve shrink 0.95 (the clipped schedule of every long budget): one evaluation order
+    assert rb.bees_schedule("paper", 12_345) == rb.bees_schedule("paper", 13_000)
+    direct = rb.bees_optimum("paper", 12_345, tmp_path / "direct", seed=3)
+    derived = rb.bees_optimum("paper", 12_345, tmp_path / "traced", seed=3, trace=13_000)
+    assert derived["gains"] == direct["gains"] and derived["f_obj_task"] == direct["f_obj_task"]
+    assert derived["nfev"] == direct["nfev"] == derived["episodes"] == 12_345
+    assert derived["prefix_of"] == "trace-bees-paper-13000-3.json"
+    trace = json.loads((tmp_path / "traced" / derived["prefix_of"]).read_text())
+    assert trace["nfev"] == 13_000 and trace["improvements"][-1][1] <= direct["f_obj_task"]
+    # the whole trace is the run of its own budget
+    whole = rb.bees_optimum("paper", 13_000, tmp_path / "direct", seed=3)
+    assert rb.bees_prefix(trace, 13_000)[:2] == (whole["gains"], whole["f_obj_task"])
+    # another seed is another run
+    other = rb.bees_optimum("paper", 12_345, tmp_path / "traced", seed=4, trace=13_000)
+    assert other["gains"] != direct["gains"]
+
+
+def test_a_trace_with_another_schedule_is_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(rb, "_bees_objective", _bowl)
+    assert rb.bees_schedule("paper", 614) != rb.bees_schedule("paper", 19_471)
+    with pytest.raises(ValueError, match="does not contain a run of 614"):
+        rb.bees_optimum("paper", 614, tmp_path, trace=19_471)
+    with pytest.raises(ValueError, match="does not contain"):
+        rb.bees_optimum("paper", 700, tmp_path, trace=600)  # shorter
+    assert not list(tmp_path.iterdir())  # refused before any run
+    with pytest.raises(SystemExit) as exc:
+        rb.main(["--bees-only", "--tasks", "paper", "--bees-episodes", "614", "--bees-trace",
+                 "19471", "--bees-seed", "0", "--out", str(tmp_path)])  # fmt: skip
+    assert exc.value.code == 2 and "--bees-trace 19471" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        rb.main(["--bees-trace", "100"])
+    assert exc.value.code == 2 and "--bees-trace goes with --bees-only" in capsys.readouterr().err
+
+
+def test_on_the_real_task_a_short_bees_run_is_the_prefix_of_a_longer_one(tmp_path):
+    assert rb.bees_schedule("paper", 64) == rb.bees_schedule("paper", 128)  # shrink 0.5 both
+    direct = rb.bees_optimum("paper", 64, tmp_path / "direct")
+    derived = rb.bees_optimum("paper", 64, tmp_path / "traced", trace=128)
+    assert derived["gains"] == direct["gains"] and derived["f_obj_task"] == direct["f_obj_task"]
+
+
+def test_the_plan_runs_each_schedule_once_per_seed_and_derives_the_other_budgets(tmp_path):
+    argv = ["--tasks", "paper", "randomized", "--out", str(tmp_path)]
+    args = rb.build_parser().parse_args([*argv, "--ppo-steps", "24000", "--sac-steps", "120000"])
+    jobs = {j.name: j for j in rb.plan(args)}
+    # paper: 20, 100 and their doubles share shrink 0.5 (the largest candidate 200 = 2 x 100);
+    # 18 243, 18 263, 18 343 and the doubled offset rows share shrink 0.95 (largest 18 443)
+    assert rb.bees_trace_episodes(args, "paper", 20) == 200
+    assert rb.bees_trace_episodes(args, "paper", 18_243) == 18_443
+    traces = {n for n in jobs if n.startswith("bees trace paper")}
+    assert traces == {f"bees trace paper {e} seed {s}" for e in (200, 18_443) for s in range(5)}
+    assert jobs["bees paper 18263 seed 2"].needs == ("bees trace paper 18443 seed 2",)
+    assert jobs["bees paper 18263 seed 2"].argv[-2:] == ["--bees-trace", "18443"]
+    assert jobs["bees trace paper 18443 seed 2"].done.name == "trace-bees-paper-18443-2.json"
+    names = list(jobs)
+    assert names.index("bees trace paper 18443 seed 4") < names.index("bees paper 18243 seed 0")
+    # randomized (5 walls): 18 243 and 18 283 episodes are 3 648 and 3 656 evaluations, the
+    # same 113 cycles, so one schedule; 18 343 and 18 443 (3 668, 3 688: 114 cycles) another
+    assert rb.bees_trace_episodes(args, "randomized", 18_243) == 18_283
+    assert rb.bees_trace_episodes(args, "randomized", 18_343) == 18_443
+    # at the published budgets its long runs (3 648, 3 673, 3 771 evaluations) differ
+    published = rb.build_parser().parse_args(argv)
+    assert [
+        rb.bees_trace_episodes(published, "randomized", e) for e in (18_243, 18_368, 18_857)
+    ] == [None] * 3
+
+
+def test_the_page_states_where_the_long_bees_budgets_share_one_schedule():
+    from pathlib import Path
+
+    page = " ".join((Path(__file__).parents[1] / "docs" / "rl.md").read_text().split())
+    assert "every fixed-task budget from 11 530 evaluations (360 cycles) up" in page
+    long = rb.bees_schedule("paper", 18_243)
+    assert rb.bees_schedule("paper", 11_529) != long == rb.bees_schedule("paper", 11_530)
+    assert long[0] == 0.95 and rb.bees_schedule("realistic", 11_530) == long

@@ -15,9 +15,13 @@ seeds, five by default, per budget) tuned with each agent's budget in episodes a
 paper's 18 243. A randomized task's Bees runs minimise the mean f_obj over ``--bees-walls``
 walls of the train split (the agents' distribution; one episode per wall and evaluation), and
 never fewer evaluations than one cycle of the colony (``COLONY_CYCLE``; the budget column
-states the episodes spent). The ``offset`` agents are residual policies on the task's own Bees
-gains (the ``--bees-paper-episodes`` row, seed 0): ``OUT/hyperparams/ALGO-TASK.yml`` is the
-algorithm's YAML with ``TASK-offset: env_kwargs: fixed_gains`` set to them. Their budget is
+states the episodes spent). Budgets whose runs resolve one colony schedule (``bees_schedule``:
+on a fixed task every budget from 11 530 evaluations up) are one traced run per seed at the
+largest the plan can reach, each budget that run's best among its first evaluations
+(``bees_prefix``: the run of that budget itself). The ``offset`` agents are residual
+policies on the task's own Bees gains (the ``--bees-paper-episodes`` row, seed 0):
+``OUT/hyperparams/ALGO-TASK.yml`` is the algorithm's YAML with ``TASK-offset: env_kwargs:
+fixed_gains`` set to them. Their budget is
 the agent's episodes plus the base gains' (one Bees evaluation = one 12 s episode), and they
 are compared with Bees at that sum.
 
@@ -56,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+import bees
 import envs
 from controllers.gains import ImpedanceGains
 from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
@@ -114,14 +119,127 @@ def bees_file(task: str, episodes: int, walls: int, out: Path, seed: int = 0) ->
     return out / f"bees-{task}-{evals}-{seed}{f'-walls{w}' if w > 1 else ''}.json"
 
 
+def bees_schedule(task: str, evals: int) -> tuple[float, int | None, float]:
+    """(shrink, stlim, grow) that a Bees run of ``evals`` evaluations on ``task`` resolves.
+
+    The budget enters Table 1's colony only through this schedule (``bees.BeesAlgorithm``), so
+    two runs with one seed and one schedule evaluate the same points in the same order, and
+    the shorter is a prefix of the longer (``bees.minimize`` cuts the last cycle to fit).
+    """
+    return _schedule(envs.get_task(task).name, int(evals))
+
+
+@functools.cache
+def _schedule(task: str, evals: int) -> tuple[float, int | None, float]:
+    spec = envs.get_task(task)
+    alg = bees.BeesAlgorithm(spec.bounds, x0=spec.initial_params(), **TABLE1, budget=evals)
+    return float(alg.shrink), alg.stlim, float(alg.grow)
+
+
+def _bees_objective(spec: envs.Task, walls: int) -> Callable[[np.ndarray], np.ndarray]:
+    """The f_obj a Bees run of ``spec`` minimises: its own, or the mean over train walls."""
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        if walls == 1:
+            return task_objective(spec, x, threads=1)
+        runs = [
+            envs.evaluate(x, spec.scenario_for(s, "train"), feedforward=spec.feedforward,
+                          threads=1, seed=s)
+            for s in range(walls)
+        ]  # fmt: skip
+        return np.mean(runs, axis=0)
+
+    return fun
+
+
+def trace_file(task: str, episodes: int, walls: int, out: Path, seed: int = 0) -> Path:
+    """Where the traced run of ``episodes`` is kept (beside the budgets it gives)."""
+    path = bees_file(task, episodes, walls, out, seed)
+    return path.with_name(f"trace-{path.name}")
+
+
+def bees_trace(task: str, episodes: int, out: Path, seed: int = 0, walls: int = 5) -> dict:
+    """One Bees run of ``episodes`` with every improvement of its best, in evaluation order.
+
+    Returns (and keeps in ``out``) its schedule, ``improvements`` ([evaluation, f, x] for each
+    new best) and ``clock`` ([evaluations so far, seconds] after each batch): what
+    ``bees_prefix`` needs to give the run of any smaller budget with the same schedule.
+    """
+    cache = trace_file(task, episodes, walls, out, seed)
+    if cache.exists():
+        return json.loads(cache.read_text())
+    spec = envs.get_task(task)
+    w = bees_walls(task, walls)
+    evals = bees_evals(task, episodes, walls)
+    fun = _bees_objective(spec, w)
+    improvements: list[list[Any]] = []
+    clock: list[list[float]] = []
+    best, t0 = np.inf, time.perf_counter()
+
+    def traced(x: np.ndarray) -> np.ndarray:
+        nonlocal best
+        f = fun(x)
+        n = int(clock[-1][0]) if clock else 0
+        for j, value in enumerate(f):
+            if value < best:  # as the colony keeps its best: strictly lower, first found
+                best = float(value)
+                improvements.append([n + j + 1, best, np.asarray(x[j], float).tolist()])
+        clock.append([n + len(f), time.perf_counter() - t0])
+        return f
+
+    res = tune_gains(spec, evals, seed=seed, objective=traced)
+    if not improvements or improvements[-1][1] != float(res.fun):
+        raise RuntimeError(f"the trace of {cache.name} lost the colony's best ({res.fun})")
+    found = {
+        "task": task,
+        "evals": evals,
+        "seed": seed,
+        "train_walls": w if w > 1 else 0,
+        "schedule": list(bees_schedule(task, evals)),
+        "nfev": int(res.nfev),
+        "wall_s": time.perf_counter() - t0,
+        "improvements": improvements,
+        "clock": clock,
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(cache, found)
+    return found
+
+
+def bees_prefix(trace: dict, evals: int) -> tuple[list[float], float, float]:
+    """(x, f, seconds) of the run of ``evals`` evaluations that ``trace``'s run contains: its
+    best point among the first ``evals`` evaluations, and the time they took.
+
+    Raises:
+        ValueError: ``evals`` beyond the trace, or a finite value not found by then.
+    """
+    if not 1 <= evals <= trace["nfev"]:
+        raise ValueError(f"evals={evals} is outside the trace's 1..{trace['nfev']}")
+    found = [i for i in trace["improvements"] if i[0] <= evals]
+    if not found:
+        raise ValueError(f"no finite f_obj in the first {evals} evaluations")
+    seconds = next(t for n, t in trace["clock"] if n >= evals)
+    return found[-1][2], float(found[-1][1]), float(seconds)
+
+
 def bees_optimum(
-    task: str, episodes: int, out: Path, seed: int = 0, walls: int = 5
+    task: str,
+    episodes: int,
+    out: Path,
+    seed: int = 0,
+    walls: int = 5,
+    trace: int | None = None,
 ) -> dict[str, Any]:
     """A Bees run (Table 1's colony) over the task's f_obj within ``episodes`` rollouts.
 
     A fixed task: one rollout per evaluation, ``task_objective``. A randomized task: the mean
-    f_obj over its first ``walls`` train walls, so ``episodes // walls`` evaluations. The result
-    is kept in ``out`` and read back by later calls with the same arguments.
+    f_obj over its first ``walls`` train walls, so ``episodes // walls`` evaluations. With
+    ``trace`` (a budget in episodes with the same schedule, ``bees_schedule``): the prefix of
+    the traced run of that budget (``bees_trace``, run if missing), which is the run itself.
+    The result is kept in ``out`` and read back by later calls with the same arguments.
+
+    Raises:
+        ValueError: a ``trace`` shorter than ``episodes`` or with another schedule.
     """
     cache = bees_file(task, episodes, walls, out, seed)
     if cache.exists():
@@ -129,29 +247,32 @@ def bees_optimum(
     spec = envs.get_task(task)
     w = bees_walls(task, walls)
     evals = bees_evals(task, episodes, walls)
-
-    def fun(x: np.ndarray) -> np.ndarray:
-        if w == 1:
-            return task_objective(spec, x, threads=1)
-        runs = [
-            envs.evaluate(x, spec.scenario_for(s, "train"), feedforward=spec.feedforward,
-                          threads=1, seed=s)
-            for s in range(w)
-        ]  # fmt: skip
-        return np.mean(runs, axis=0)
-
-    t0 = time.perf_counter()
-    res = tune_gains(spec, evals, seed=seed, objective=fun)
-    found = {
-        "gains": np.asarray(res.x, dtype=float).tolist(),
-        "f_obj_task": float(res.fun),  # the objective it minimised
-        "evals": evals,
-        "nfev": int(res.nfev),
-        "seed": seed,
-        "train_walls": w if w > 1 else 0,
-        "episodes": int(res.nfev) * w,
-        "wall_s": time.perf_counter() - t0,
-    }
+    found: dict[str, Any]
+    if trace is not None:
+        long = bees_evals(task, trace, walls)
+        if long < evals or bees_schedule(task, long) != bees_schedule(task, evals):
+            raise ValueError(
+                f"trace={trace} episodes ({long} evaluations) does not contain a run of {evals}: "
+                f"schedules {bees_schedule(task, long)} and {bees_schedule(task, evals)}"
+            )
+        run = bees_trace(task, trace, out, seed, walls)
+        x, f, seconds = bees_prefix(run, evals)
+        found = {"gains": x, "f_obj_task": f, "evals": evals, "nfev": evals, "seed": seed,
+                 "train_walls": w if w > 1 else 0, "episodes": evals * w, "wall_s": seconds,
+                 "prefix_of": trace_file(task, trace, walls, out, seed).name}  # fmt: skip
+    else:
+        t0 = time.perf_counter()
+        res = tune_gains(spec, evals, seed=seed, objective=_bees_objective(spec, w))
+        found = {
+            "gains": np.asarray(res.x, dtype=float).tolist(),
+            "f_obj_task": float(res.fun),  # the objective it minimised
+            "evals": evals,
+            "nfev": int(res.nfev),
+            "seed": seed,
+            "train_walls": w if w > 1 else 0,
+            "episodes": int(res.nfev) * w,
+            "wall_s": time.perf_counter() - t0,
+        }
     out.mkdir(parents=True, exist_ok=True)
     write_json(cache, found)
     return found
@@ -271,6 +392,10 @@ def bees_job_name(task: str, episodes: int, seed: int) -> str:
     return f"bees {task} {episodes} seed {seed}"
 
 
+def bees_trace_job_name(task: str, episodes: int, seed: int) -> str:
+    return f"bees trace {task} {episodes} seed {seed}"
+
+
 def run_dir(args: argparse.Namespace, task: str, mode: str, algo: str, seed: int) -> Path:
     return args.out / f"{task}-{mode}-{algo}-{seed}"
 
@@ -309,6 +434,27 @@ def bees_budgets(args: argparse.Namespace, budgets: dict[Row, int] | None = None
     return sorted({*(row_episodes(args, r, s) for r, s in rows), args.bees_paper_episodes})
 
 
+def bees_trace_episodes(args: argparse.Namespace, task: str, episodes: int) -> int | None:
+    """The budget (episodes) of the one run per seed whose prefix is the Bees run of
+    ``episodes``, or None where that run is the only one of its schedule.
+
+    The budgets the plan can ask for (every row at up to 2**--extend times its first budget)
+    that resolve the same schedule (``bees_schedule``) are one run per seed, at the largest:
+    on a fixed task every budget from 11 530 evaluations (360 cycles) up (shrink 0.95), so the
+    paper's 18 243 and the offset rows' base + agent budgets cost one run, not three.
+    """
+    first = base_budgets(args)
+    every = set()
+    for k in range(args.extend + 1):
+        every |= set(bees_budgets(args, {row: steps * 2**k for row, steps in first.items()}))
+    evals = functools.partial(bees_evals, task, walls=args.bees_walls)
+    mine = bees_schedule(task, evals(episodes))
+    same = [e for e in every if bees_schedule(task, evals(e)) == mine]
+    if len({evals(e) for e in same}) < 2:
+        return None
+    return max(same, key=lambda e: (evals(e), e))
+
+
 def plan(args: argparse.Namespace, budgets: dict[Row, int] | None = None) -> list[Job]:
     """Every job of the page at the rows' ``budgets`` (env steps; default: the first ones):
     the Bees runs, then the training runs (offset after its Bees)."""
@@ -316,13 +462,28 @@ def plan(args: argparse.Namespace, budgets: dict[Row, int] | None = None) -> lis
     py = sys.executable
     jobs = []
     for task in args.tasks:
+        bees_jobs, traces = [], set()
         for episodes in bees_budgets(args, budgets):
+            trace = bees_trace_episodes(args, task, episodes)
             for seed in bees_seeds(args):
                 argv = [py, "-m", "experiments.rl.baselines", "--bees-only", "--tasks", task,
                         "--bees-episodes", str(episodes), "--bees-walls", str(args.bees_walls),
                         "--bees-seed", str(seed), "--out", str(args.out)]  # fmt: skip
+                needs: tuple[str, ...] = ()
+                if trace is not None:  # the prefix of one long run: read once it exists
+                    argv += ["--bees-trace", str(trace)]
+                    needs = (bees_trace_job_name(task, trace, seed),)
+                    traces.add(trace)
                 done = bees_file(task, episodes, args.bees_walls, args.out, seed)
-                jobs.append(Job(bees_job_name(task, episodes, seed), argv, done))
+                bees_jobs.append(Job(bees_job_name(task, episodes, seed), argv, done, needs))
+        for trace in sorted(traces):
+            for seed in bees_seeds(args):
+                argv = [py, "-m", "experiments.rl.baselines", "--bees-only", "--tasks", task,
+                        "--bees-trace", str(trace), "--bees-walls", str(args.bees_walls),
+                        "--bees-seed", str(seed), "--out", str(args.out)]  # fmt: skip
+                done = trace_file(task, trace, args.bees_walls, args.out, seed)
+                jobs.append(Job(bees_trace_job_name(task, trace, seed), argv, done))
+        jobs += bees_jobs
     for (task, mode, algo), steps in budgets.items():
         hp = train_rl.load_hyperparams(algo, task, mode, None)
         for seed in args.seeds:
@@ -859,6 +1020,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--bees-episodes", type=at_least(1), default=None, help="with --bees-only: one budget"
     )
     p.add_argument("--bees-seed", type=at_least(0), default=None, help="with --bees-only: one seed")
+    p.add_argument(
+        "--bees-trace",
+        type=at_least(1),
+        default=None,
+        metavar="EPISODES",
+        help="with --bees-only: the budget's run is the prefix of one traced run of EPISODES "
+        "(same schedule); without --bees-episodes, that run alone",
+    )
     return p
 
 
@@ -867,17 +1036,26 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.bees_only:
+        seeds = bees_seeds(args) if args.bees_seed is None else [args.bees_seed]
         for task in args.tasks:
-            for episodes in [args.bees_episodes] if args.bees_episodes else bees_budgets(args):
-                seeds = bees_seeds(args) if args.bees_seed is None else [args.bees_seed]
+            if args.bees_trace is not None and args.bees_episodes is None:
                 for seed in seeds:
-                    found = bees_optimum(task, episodes, args.out, seed, walls=args.bees_walls)
+                    run = bees_trace(task, args.bees_trace, args.out, seed, args.bees_walls)
+                    print(json.dumps({k: run[k] for k in ("task", "evals", "seed", "wall_s")}))
+                continue
+            for episodes in [args.bees_episodes] if args.bees_episodes else bees_budgets(args):
+                for seed in seeds:
+                    try:
+                        found = bees_optimum(
+                            task, episodes, args.out, seed, args.bees_walls, args.bees_trace
+                        )
+                    except ValueError as err:
+                        parser.error(f"--bees-trace {args.bees_trace}: {err}")
                     print(json.dumps(found))
         return 0
-    if args.bees_episodes is not None:
-        parser.error("--bees-episodes goes with --bees-only")
-    if args.bees_seed is not None:
-        parser.error("--bees-seed goes with --bees-only")
+    for flag in ("episodes", "seed", "trace"):
+        if getattr(args, f"bees_{flag}") is not None:
+            parser.error(f"--bees-{flag} goes with --bees-only")
     missing = train_rl.missing_extra()
     if missing:
         print(f"rl_baselines: {missing}", file=sys.stderr)
