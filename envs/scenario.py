@@ -28,6 +28,7 @@ from controllers import detmath as dm
 from controllers import kinematics
 from controllers.exceptions import InvalidParameterError
 from controllers.reference import Reference
+from controllers.validation import is_real
 from envs.contact import CONES, FRICTION_CONTACT
 from envs.reference_path import build_reference, desired_force, desired_tip
 
@@ -140,7 +141,10 @@ class Scenario:
 
     def __post_init__(self) -> None:
         for name in ("link_lengths", "link_masses", "solref", "solimp", "solreffriction"):
-            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+            value = getattr(self, name)
+            ok = isinstance(value, tuple | list | np.ndarray) and all(map(is_real, value))
+            _check(ok, name, value, "a tuple of real numbers")
+            object.__setattr__(self, name, tuple(float(v) for v in value))
         _validate(self)
 
     # -- geometry ----------------------------------------------------------------------------
@@ -283,10 +287,8 @@ def _check(ok: bool, field: str, value: object, allowed: str) -> None:
 
 
 def _finite(value: object) -> bool:
-    try:
-        return math.isfinite(float(value))  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return False
+    """A finite real number (a str, bool or complex is not one, whatever ``float`` makes of it)."""
+    return is_real(value) and math.isfinite(value)  # type: ignore[arg-type]
 
 
 def _validate(s: Scenario) -> None:

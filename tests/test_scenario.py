@@ -97,6 +97,15 @@ def test_reference_is_read_only(scenario):
         ({"force_filter_hz": 0.0}, "force_filter_hz"),
         ({"position_weight": -1.0}, "position_weight"),
         ({"c_above": 2.0}, "point C"),
+        # strings, bools and complex numbers are not numbers, whatever float() makes of them
+        ({"gravity": "9.81"}, "gravity"),
+        ({"force": True}, "force"),
+        ({"friction": 0.1j}, "friction"),
+        ({"link_lengths": ("1", 1.0)}, "link_lengths"),
+        ({"link_masses": 5.0}, "link_masses"),
+        ({"solref": (0.02, "1")}, "solref"),
+        ({"torque_limit": "5"}, "torque_limit"),
+        ({"ft_range": True}, "ft_range"),
     ],
 )
 def test_bad_scenarios_name_the_field(changes, field):
