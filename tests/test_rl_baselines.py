@@ -236,10 +236,11 @@ def test_a_trace_with_another_schedule_is_refused(tmp_path, monkeypatch, capsys)
     assert exc.value.code == 2 and "--bees-trace goes with --bees-only" in capsys.readouterr().err
 
 
-def test_on_the_real_task_a_short_bees_run_is_the_prefix_of_a_longer_one(tmp_path):
-    assert rb.bees_schedule("paper", 64) == rb.bees_schedule("paper", 128)  # shrink 0.5 both
-    direct = rb.bees_optimum("paper", 64, tmp_path / "direct")
-    derived = rb.bees_optimum("paper", 64, tmp_path / "traced", trace=128)
+@pytest.mark.parametrize("task", ["paper", "realistic"])  # realistic: noise, and a cut batch
+def test_on_the_real_task_a_short_bees_run_is_the_prefix_of_a_longer_one(tmp_path, task):
+    assert rb.bees_schedule(task, 64) == rb.bees_schedule(task, 128)  # shrink 0.5 both
+    direct = rb.bees_optimum(task, 64, tmp_path / "direct")
+    derived = rb.bees_optimum(task, 64, tmp_path / "traced", trace=128)
     assert derived["gains"] == direct["gains"] and derived["f_obj_task"] == direct["f_obj_task"]
 
 
