@@ -432,3 +432,16 @@ def test_single_env_trees_section_is_its_record():
     page = (ROOT / "benchmarks" / "README.md").read_text()
     assert bench.with_section(page, record) == page
     assert set(record["rows"]) >= {"paper", "wide", "realistic"}
+
+
+def test_rl_bees_seed_0_at_the_papers_budget_is_the_main_jobs_optimum():
+    """The RL page's long Bees runs are prefixes of one traced run per seed (rl.baselines): the
+    trace's first 18 243 evaluations of seed 0 must give the main job's published optimum, the
+    same Bees run (Table 1, seed 0, the paper task) made by another command."""
+    from experiments.rl import baselines as rb
+
+    trace = json.loads((DOCS / "rl" / "runs" / "trace-bees-paper-19471-0.json").read_text())
+    best = json.loads((DOCS / "results" / "results.json").read_text())["best"]
+    x, f, _ = rb.bees_prefix(trace, rb.PAPER_EPISODES)
+    assert x == [best["k"], best["b"], best["i"]]  # bit for bit
+    assert f == pytest.approx(best["f_obj"], rel=1e-9)
