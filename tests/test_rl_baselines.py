@@ -204,19 +204,52 @@ def test_a_bees_budget_is_the_prefix_of_a_longer_run_with_its_schedule(tmp_path,
     monkeypatch.setattr(rb, "_bees_objective", _bowl)
     # both resolve shrink 0.95 (the clipped schedule of every long budget): one evaluation order
     assert rb.bees_schedule("paper", 12_345) == rb.bees_schedule("paper", 13_000)
-    direct = rb.bees_optimum("paper", 12_345, tmp_path / "direct", seed=3)
+    paper = rb.envs.get_task("paper")
+    direct = rb.tune_gains(paper, 12_345, seed=3, objective=_bowl(paper, 1))  # no trace
     derived = rb.bees_optimum("paper", 12_345, tmp_path / "traced", seed=3, trace=13_000)
-    assert derived["gains"] == direct["gains"] and derived["f_obj_task"] == direct["f_obj_task"]
-    assert derived["nfev"] == direct["nfev"] == derived["episodes"] == 12_345
+    assert derived["gains"] == direct.x.tolist() and derived["f_obj_task"] == direct.fun
+    assert derived["nfev"] == direct.nfev == derived["episodes"] == 12_345
     assert derived["prefix_of"] == "trace-bees-paper-13000-3.json"
     trace = json.loads((tmp_path / "traced" / derived["prefix_of"]).read_text())
-    assert trace["nfev"] == 13_000 and trace["improvements"][-1][1] <= direct["f_obj_task"]
-    # the whole trace is the run of its own budget
-    whole = rb.bees_optimum("paper", 13_000, tmp_path / "direct", seed=3)
-    assert rb.bees_prefix(trace, 13_000)[:2] == (whole["gains"], whole["f_obj_task"])
+    assert trace["nfev"] == 13_000 and trace["improvements"][-1][1] <= direct.fun
+    # the whole trace is the run of its own budget (which is how a budget alone runs)
+    whole = rb.tune_gains(paper, 13_000, seed=3, objective=_bowl(paper, 1))
+    assert rb.bees_prefix(trace, 13_000)[:2] == (whole.x.tolist(), whole.fun)
+    alone = rb.bees_optimum("paper", 13_000, tmp_path / "alone", seed=3)
+    assert alone["prefix_of"] == "trace-bees-paper-13000-3.json"
+    assert (alone["gains"], alone["f_obj_task"]) == (whole.x.tolist(), whole.fun)
     # another seed is another run
     other = rb.bees_optimum("paper", 12_345, tmp_path / "traced", seed=4, trace=13_000)
-    assert other["gains"] != direct["gains"]
+    assert other["gains"] != derived["gains"]
+
+
+def test_a_stopped_bees_run_resumes_from_its_checkpoint_to_the_same_trace(tmp_path, monkeypatch):
+    monkeypatch.setattr(rb, "CHECKPOINT_S", 0.0)  # a checkpoint after every cycle
+    calls = [0]
+
+    def stopping(spec, walls):
+        bowl = _bowl(spec, walls)
+
+        def fun(x):
+            calls[0] += 1
+            if calls[0] == 40:  # the process is stopped in the middle of the run
+                raise KeyboardInterrupt
+            return bowl(x)
+
+        return fun
+
+    monkeypatch.setattr(rb, "_bees_objective", stopping)
+    with pytest.raises(KeyboardInterrupt):
+        rb.bees_trace("paper", 3_000, tmp_path / "stopped", seed=2)
+    partial = tmp_path / "stopped" / "trace-bees-paper-3000-2.partial.json"
+    assert json.loads(partial.read_text())["clock"][-1][0] == 10 + 38 * 32  # 39 calls kept
+    resumed = rb.bees_trace("paper", 3_000, tmp_path / "stopped", seed=2)
+    assert not partial.exists() and calls[0] > 40
+    monkeypatch.setattr(rb, "_bees_objective", _bowl)
+    whole = rb.bees_trace("paper", 3_000, tmp_path / "whole", seed=2)
+    assert resumed["improvements"] == whole["improvements"]
+    assert [n for n, _ in resumed["clock"]] == [n for n, _ in whole["clock"]]
+    assert resumed["nfev"] == whole["nfev"] == 3_000
 
 
 def test_a_trace_with_another_schedule_is_refused(tmp_path, monkeypatch, capsys):
@@ -239,9 +272,10 @@ def test_a_trace_with_another_schedule_is_refused(tmp_path, monkeypatch, capsys)
 @pytest.mark.parametrize("task", ["paper", "realistic"])  # realistic: noise, and a cut batch
 def test_on_the_real_task_a_short_bees_run_is_the_prefix_of_a_longer_one(tmp_path, task):
     assert rb.bees_schedule(task, 64) == rb.bees_schedule(task, 128)  # shrink 0.5 both
-    direct = rb.bees_optimum(task, 64, tmp_path / "direct")
+    spec = rb.envs.get_task(task)
+    direct = rb.tune_gains(spec, 64, seed=0, objective=rb._bees_objective(spec, 1))  # no trace
     derived = rb.bees_optimum(task, 64, tmp_path / "traced", trace=128)
-    assert derived["gains"] == direct["gains"] and derived["f_obj_task"] == direct["f_obj_task"]
+    assert derived["gains"] == direct.x.tolist() and derived["f_obj_task"] == direct.fun
 
 
 def test_the_plan_runs_each_schedule_once_per_seed_and_derives_the_other_budgets(tmp_path):

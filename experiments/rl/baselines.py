@@ -158,23 +158,37 @@ def trace_file(task: str, episodes: int, walls: int, out: Path, seed: int = 0) -
     return path.with_name(f"trace-{path.name}")
 
 
+#: Seconds between the checkpoints of a Bees run (``bees_trace``), so a stopped one resumes.
+CHECKPOINT_S = 60.0
+
+
 def bees_trace(task: str, episodes: int, out: Path, seed: int = 0, walls: int = 5) -> dict:
     """One Bees run of ``episodes`` with every improvement of its best, in evaluation order.
 
     Returns (and keeps in ``out``) its schedule, ``improvements`` ([evaluation, f, x] for each
     new best) and ``clock`` ([evaluations so far, seconds] after each batch): what
-    ``bees_prefix`` needs to give the run of any smaller budget with the same schedule.
+    ``bees_prefix`` needs to give the run of any smaller budget with the same schedule. Every
+    ``CHECKPOINT_S`` the colony's state and the trace so far go to ``<file>.partial.json``; a
+    stopped run resumes from it and ends as the uninterrupted run would (``bees.minimize``'s
+    ``state``), its clock counting the seconds before the stop.
     """
     cache = trace_file(task, episodes, walls, out, seed)
     if cache.exists():
         return json.loads(cache.read_text())
+    partial = cache.with_name(f"{cache.stem}.partial.json")
+    saved = json.loads(partial.read_text()) if partial.exists() else {}
     spec = envs.get_task(task)
     w = bees_walls(task, walls)
     evals = bees_evals(task, episodes, walls)
     fun = _bees_objective(spec, w)
-    improvements: list[list[Any]] = []
-    clock: list[list[float]] = []
-    best, t0 = np.inf, time.perf_counter()
+    improvements: list[list[Any]] = saved.get("improvements", [])
+    clock: list[list[float]] = saved.get("clock", [])
+    best = improvements[-1][1] if improvements else np.inf
+    before, t0 = saved.get("seconds", 0.0), time.perf_counter()
+    last = [t0]
+
+    def seconds() -> float:
+        return before + time.perf_counter() - t0
 
     def traced(x: np.ndarray) -> np.ndarray:
         nonlocal best
@@ -184,11 +198,19 @@ def bees_trace(task: str, episodes: int, out: Path, seed: int = 0, walls: int = 
             if value < best:  # as the colony keeps its best: strictly lower, first found
                 best = float(value)
                 improvements.append([n + j + 1, best, np.asarray(x[j], float).tolist()])
-        clock.append([n + len(f), time.perf_counter() - t0])
+        clock.append([n + len(f), seconds()])
         return f
 
-    res = tune_gains(spec, evals, seed=seed, objective=traced)
-    if not improvements or improvements[-1][1] != float(res.fun):
+    def checkpoint(result: bees.BeesResult) -> None:
+        if time.perf_counter() - last[0] >= CHECKPOINT_S:
+            out.mkdir(parents=True, exist_ok=True)
+            write_json(partial, {"state": result.state_dict(), "improvements": improvements,
+                                 "clock": clock, "seconds": seconds()})  # fmt: skip
+            last[0] = time.perf_counter()
+
+    res = tune_gains(spec, evals, seed=seed, objective=traced, callback=checkpoint,
+                     state=saved.get("state"))  # fmt: skip
+    if not improvements or improvements[-1][1:] != [float(res.fun), res.x.tolist()]:
         raise RuntimeError(f"the trace of {cache.name} lost the colony's best ({res.fun})")
     found = {
         "task": task,
@@ -197,12 +219,13 @@ def bees_trace(task: str, episodes: int, out: Path, seed: int = 0, walls: int = 
         "train_walls": w if w > 1 else 0,
         "schedule": list(bees_schedule(task, evals)),
         "nfev": int(res.nfev),
-        "wall_s": time.perf_counter() - t0,
+        "wall_s": seconds(),
         "improvements": improvements,
         "clock": clock,
     }
     out.mkdir(parents=True, exist_ok=True)
     write_json(cache, found)
+    partial.unlink(missing_ok=True)
     return found
 
 
@@ -233,9 +256,9 @@ def bees_optimum(
     """A Bees run (Table 1's colony) over the task's f_obj within ``episodes`` rollouts.
 
     A fixed task: one rollout per evaluation, ``task_objective``. A randomized task: the mean
-    f_obj over its first ``walls`` train walls, so ``episodes // walls`` evaluations. With
-    ``trace`` (a budget in episodes with the same schedule, ``bees_schedule``): the prefix of
-    the traced run of that budget (``bees_trace``, run if missing), which is the run itself.
+    f_obj over its first ``walls`` train walls, so ``episodes // walls`` evaluations. The run is
+    a traced one (``bees_trace``, checkpointed), of ``episodes`` or, with ``trace``, of that
+    longer budget with the same schedule (``bees_schedule``), whose prefix is the run itself.
     The result is kept in ``out`` and read back by later calls with the same arguments.
 
     Raises:
@@ -244,35 +267,19 @@ def bees_optimum(
     cache = bees_file(task, episodes, walls, out, seed)
     if cache.exists():
         return json.loads(cache.read_text())
-    spec = envs.get_task(task)
     w = bees_walls(task, walls)
     evals = bees_evals(task, episodes, walls)
-    found: dict[str, Any]
-    if trace is not None:
-        long = bees_evals(task, trace, walls)
-        if long < evals or bees_schedule(task, long) != bees_schedule(task, evals):
-            raise ValueError(
-                f"trace={trace} episodes ({long} evaluations) does not contain a run of {evals}: "
-                f"schedules {bees_schedule(task, long)} and {bees_schedule(task, evals)}"
-            )
-        run = bees_trace(task, trace, out, seed, walls)
-        x, f, seconds = bees_prefix(run, evals)
-        found = {"gains": x, "f_obj_task": f, "evals": evals, "nfev": evals, "seed": seed,
-                 "train_walls": w if w > 1 else 0, "episodes": evals * w, "wall_s": seconds,
-                 "prefix_of": trace_file(task, trace, walls, out, seed).name}  # fmt: skip
-    else:
-        t0 = time.perf_counter()
-        res = tune_gains(spec, evals, seed=seed, objective=_bees_objective(spec, w))
-        found = {
-            "gains": np.asarray(res.x, dtype=float).tolist(),
-            "f_obj_task": float(res.fun),  # the objective it minimised
-            "evals": evals,
-            "nfev": int(res.nfev),
-            "seed": seed,
-            "train_walls": w if w > 1 else 0,
-            "episodes": int(res.nfev) * w,
-            "wall_s": time.perf_counter() - t0,
-        }
+    trace = episodes if trace is None else trace
+    long = bees_evals(task, trace, walls)
+    if long < evals or bees_schedule(task, long) != bees_schedule(task, evals):
+        raise ValueError(
+            f"trace={trace} episodes ({long} evaluations) does not contain a run of {evals}: "
+            f"schedules {bees_schedule(task, long)} and {bees_schedule(task, evals)}"
+        )
+    x, f, seconds = bees_prefix(bees_trace(task, trace, out, seed, walls), evals)
+    found = {"gains": x, "f_obj_task": f, "evals": evals, "nfev": evals, "seed": seed,
+             "train_walls": w if w > 1 else 0, "episodes": evals * w, "wall_s": seconds,
+             "prefix_of": trace_file(task, trace, walls, out, seed).name}  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     write_json(cache, found)
     return found
