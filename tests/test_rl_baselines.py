@@ -312,3 +312,21 @@ def test_the_page_states_where_the_long_bees_budgets_share_one_schedule():
     long = rb.bees_schedule("paper", 18_243)
     assert rb.bees_schedule("paper", 11_529) != long == rb.bees_schedule("paper", 11_530)
     assert long[0] == 0.95 and rb.bees_schedule("realistic", 11_530) == long
+
+
+def test_a_bees_job_stops_on_run_jobs_sigint_even_if_its_shell_ignored_it(tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    argv = [sys.executable, "-m", "experiments.rl.baselines", "--bees-only", "--tasks", "paper",
+            "--bees-episodes", "5000", "--bees-seed", "0", "--out", str(tmp_path)]  # fmt: skip
+    ignoring = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731  (a `cmd &` job)
+    proc = subprocess.Popen(argv, preexec_fn=ignoring, stderr=subprocess.PIPE, text=True)
+    time.sleep(6)  # started and evaluating
+    proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()  # only if it ignored the signal (the test then fails)
+    assert proc.returncode != 0 and "KeyboardInterrupt" in err

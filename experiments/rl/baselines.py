@@ -1043,6 +1043,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.bees_only:
+        # Stop on the SIGINT that run_jobs sends (a shell's background job inherits it ignored);
+        # the run resumes from its last checkpoint.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         seeds = bees_seeds(args) if args.bees_seed is None else [args.bees_seed]
         for task in args.tasks:
             if args.bees_trace is not None and args.bees_episodes is None:
