@@ -109,11 +109,11 @@ def test_rerun_skips_finished_runs_and_a_killed_driver_loses_only_unfinished(tmp
     real = league.run_job
     calls: list[tuple] = []
 
-    def dies_on_third(job, task, node_id="local"):
+    def dies_on_third(job, task, node_id="local", log=None):
         calls.append(job.key)
         if len(calls) == 3:
             raise KeyboardInterrupt  # the driver is killed in the third run
-        return real(job, task, node_id)
+        return real(job, task, node_id, log=log)
 
     monkeypatch.setattr(league, "run_job", dies_on_third)
     with pytest.raises(KeyboardInterrupt):
@@ -123,7 +123,9 @@ def test_rerun_skips_finished_runs_and_a_killed_driver_loses_only_unfinished(tmp
     first = [json.loads(x) for x in lines]
 
     calls.clear()
-    monkeypatch.setattr(league, "run_job", lambda *a, **k: (calls.append(a[0].key), real(*a))[1])
+    monkeypatch.setattr(
+        league, "run_job", lambda *a, **k: (calls.append(a[0].key), real(*a, **k))[1]
+    )
     records = run_league(jobs(), tmp_path, tasks=TASKS, use_ray=False, progress=False)
     assert calls == [j.key for j in jobs()[2:]]  # only the unfinished ones ran
     assert records[:2] == first and len(records) == 4
@@ -140,7 +142,9 @@ def test_a_run_whose_task_changed_is_rerun_not_skipped(tmp_path, monkeypatch, ca
     assert league.stale_keys(first, TASKS) == set()
     assert league.stale_keys(first, moved) == {j.key for j in jobs()}
     real, calls = league.run_job, []
-    monkeypatch.setattr(league, "run_job", lambda *a, **k: (calls.append(a[0].key), real(*a))[1])
+    monkeypatch.setattr(
+        league, "run_job", lambda *a, **k: (calls.append(a[0].key), real(*a, **k))[1]
+    )
     again = run_league(jobs(), tmp_path, tasks=moved, use_ray=False, progress=False)
     assert calls == [j.key for j in jobs()]
     assert "no longer reproduce" in capsys.readouterr().err
@@ -265,7 +269,9 @@ def test_each_bad_line_is_skipped_with_its_number_and_its_run_rerun(tmp_path, mo
         + lines[3][: len(lines[3]) // 2] + b"\n"  # garbled, but a whole line
     )  # fmt: skip
     real, calls = league.run_job, []
-    monkeypatch.setattr(league, "run_job", lambda *a, **k: (calls.append(a[0].key), real(*a))[1])
+    monkeypatch.setattr(
+        league, "run_job", lambda *a, **k: (calls.append(a[0].key), real(*a, **k))[1]
+    )
     with pytest.warns(UserWarning) as caught:
         again = run_league(jobs(), tmp_path, tasks=TASKS, use_ray=False, progress=False)
     said = " ".join(str(w.message) for w in caught)

@@ -47,6 +47,7 @@ from envs import TASKS, Task, evaluate, get_task
 from envs.tasks import task_objective as tasks_objective
 from experiments.league.external import is_external, run_external
 from experiments.league.optimizers import OPTIMIZERS, SETTINGS, run_optimizer
+from experiments.league.replay import ReplayLog
 from experiments.league.results import RESULTS_NAME, ResultsFile
 
 __all__ = [
@@ -203,27 +204,34 @@ def _git_commit(root: Path = _PROJECT_ROOT) -> str | None:
     return git("rev-parse", "HEAD")
 
 
-def run_job(job: Job, task: Task, node_id: str = "local") -> dict[str, Any]:
-    """Runs one job in this process and returns its record (one line of results.jsonl)."""
+def in_progress_log(out: str | Path, job: Job) -> Path:
+    """Where a running job logs its evaluations (``replay.ReplayLog``) until its record is in."""
+    name = f"{job.task}-{job.optimizer}-{job.seed}-{job.evals}.jsonl".replace("/", "_")
+    return Path(out) / IN_PROGRESS / name
+
+
+def run_job(
+    job: Job, task: Task, node_id: str = "local", log: Path | None = None
+) -> dict[str, Any]:
+    """Runs one job in this process and returns its record (one line of results.jsonl).
+
+    With ``log``, its evaluations are logged there and a log left by a stopped run of the same
+    job is replayed first (``replay.ReplayLog``): the run ends as the uninterrupted one would,
+    and its ``wall_s`` counts the seconds before the stop.
+    """
     start = time.perf_counter()
+    fun: Callable[[np.ndarray], np.ndarray] = task_objective(task, threads=1)
+    replay = None if log is None else ReplayLog(fun, log, reproduction_rtol(task))
+    fun = fun if replay is None else replay
     external = is_external(job.optimizer)  # MODULE:NAME, a method scored on a suite
     if external:
-        out = run_external(
-            job.optimizer,
-            task_objective(task, threads=1),
-            task.bounds,
-            max_evals=job.evals,
-            seed=job.seed,
-        )
+        out = run_external(job.optimizer, fun, task.bounds, max_evals=job.evals, seed=job.seed)
     else:
         out = run_optimizer(
-            job.optimizer,
-            task_objective(task, threads=1),
-            task.bounds,
-            max_evals=job.evals,
-            seed=job.seed,
-            vectorized=True,
+            job.optimizer, fun, task.bounds, max_evals=job.evals, seed=job.seed, vectorized=True
         )
+    searched = time.perf_counter()
+    searching = searched - start if replay is None else replay.seconds()  # before a stop too
     package = job.optimizer.partition(":")[0].split(".")[0] if external else _PACKAGE[job.optimizer]
     versions = {
         "python": platform.python_version(),
@@ -265,7 +273,7 @@ def run_job(job: Job, task: Task, node_id: str = "local") -> dict[str, Any]:
         "best_metrics": metrics,
         "evaluations": out.evaluations,
         "history": [list(h) for h in out.history],
-        "wall_s": round(time.perf_counter() - start, 3),
+        "wall_s": round(searching + time.perf_counter() - searched, 3),
         "node_id": node_id,
         "host": socket.gethostname(),
         "pid": os.getpid(),
@@ -274,10 +282,10 @@ def run_job(job: Job, task: Task, node_id: str = "local") -> dict[str, Any]:
     }
 
 
-def ray_job(job: Job, task: Task) -> dict[str, Any]:
+def ray_job(job: Job, task: Task, log: Path | None = None) -> dict[str, Any]:
     import ray
 
-    return run_job(job, task, node_id=ray.get_runtime_context().get_node_id())
+    return run_job(job, task, node_id=ray.get_runtime_context().get_node_id(), log=log)
 
 
 def _init_ray(address: str | None, workers: int | None) -> None:
@@ -300,6 +308,8 @@ def _init_ray(address: str | None, workers: int | None) -> None:
 
 #: The lock a running league holds in its OUT folder.
 LOCK_NAME = "league.lock"
+#: The folder of OUT where running jobs log their evaluations (``in_progress_log``).
+IN_PROGRESS = "in_progress"
 
 
 class LeagueBusyError(Impedance2RError, RuntimeError):
@@ -392,8 +402,10 @@ def _run_league(
     try:
         if not use_ray:
             for job in pending:
-                record = run_job(job, lookup[job.task])
+                log = in_progress_log(out, job)
+                record = run_job(job, lookup[job.task], log=log)
                 results.append(record)
+                log.unlink(missing_ok=True)
                 done[job.key] = record
                 bar.update()
         elif pending:
@@ -402,12 +414,16 @@ def _run_league(
             _init_ray(address, workers)
             try:
                 remote = ray.remote(num_cpus=1)(ray_job)
-                refs = {remote.remote(j, lookup[j.task]): j for j in pending}
+                refs = {
+                    remote.remote(j, lookup[j.task], in_progress_log(out, j).resolve()): j
+                    for j in pending
+                }
                 waiting = list(refs)
                 while waiting:
                     ready, waiting = ray.wait(waiting, num_returns=1)
                     record = ray.get(ready[0])
                     results.append(record)
+                    in_progress_log(out, refs[ready[0]]).unlink(missing_ok=True)
                     done[refs[ready[0]].key] = record
                     bar.update()
             finally:

@@ -8,8 +8,9 @@ Each (task, optimizer, seed) runs as one Ray task (``--address`` joins a running
 otherwise a local Ray instance starts on ``--workers`` cores; ``--no-ray`` runs them in this
 process, to the same numbers); the runs, their resume and the lock on OUT are
 ``experiments.league.jobs``'. Results: ``OUT/results.jsonl``, one line per finished run; a rerun
-with the same OUT skips the runs already there (repeating those whose task changed since), and a
-second league started on the same OUT refuses at once (exit status 1). At the end the report
+with the same OUT skips the runs already there (repeating those whose task changed since) and
+resumes a stopped run from its evaluation log (``OUT/in_progress/``, ``experiments.league.replay``),
+and a second league started on the same OUT refuses at once (exit status 1). At the end the report
 (``OUT/report.md``: median [IQR] best f_obj, evaluations to within 1 % of the best known f_obj,
 success rate) and one convergence figure per task (``OUT/convergence_<task>.png``) are written
 from the file. ``--suite VERSION`` runs a frozen suite and writes its scorecard instead
