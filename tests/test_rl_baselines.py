@@ -223,9 +223,8 @@ def test_a_bees_budget_is_the_prefix_of_a_longer_run_with_its_schedule(tmp_path,
     assert other["gains"] != derived["gains"]
 
 
-def test_a_stopped_bees_run_resumes_from_its_checkpoint_to_the_same_trace(tmp_path, monkeypatch):
-    monkeypatch.setattr(rb, "CHECKPOINT_S", 0.0)  # a checkpoint after every cycle
-    calls = [0]
+def test_a_stopped_bees_run_resumes_from_its_log_to_the_same_trace(tmp_path, monkeypatch):
+    calls, points = [0], [0]
 
     def stopping(spec, walls):
         bowl = _bowl(spec, walls)
@@ -234,6 +233,7 @@ def test_a_stopped_bees_run_resumes_from_its_checkpoint_to_the_same_trace(tmp_pa
             calls[0] += 1
             if calls[0] == 40:  # the process is stopped in the middle of the run
                 raise KeyboardInterrupt
+            points[0] += len(x)
             return bowl(x)
 
         return fun
@@ -241,10 +241,13 @@ def test_a_stopped_bees_run_resumes_from_its_checkpoint_to_the_same_trace(tmp_pa
     monkeypatch.setattr(rb, "_bees_objective", stopping)
     with pytest.raises(KeyboardInterrupt):
         rb.bees_trace("paper", 3_000, tmp_path / "stopped", seed=2)
-    partial = tmp_path / "stopped" / "trace-bees-paper-3000-2.partial.json"
-    assert json.loads(partial.read_text())["clock"][-1][0] == 10 + 38 * 32  # 39 calls kept
+    partial = tmp_path / "stopped" / "trace-bees-paper-3000-2.partial.jsonl"
+    logged = [json.loads(line) for line in partial.read_text().splitlines()]
+    assert sum(len(b["f"]) for b in logged) == 10 + 38 * 32  # 39 calls kept
+    points[0] = 0
     resumed = rb.bees_trace("paper", 3_000, tmp_path / "stopped", seed=2)
     assert not partial.exists() and calls[0] > 40
+    assert points[0] == 1 + 3_000 - (10 + 38 * 32)  # one point checked, the logged not redone
     monkeypatch.setattr(rb, "_bees_objective", _bowl)
     whole = rb.bees_trace("paper", 3_000, tmp_path / "whole", seed=2)
     assert resumed["improvements"] == whole["improvements"]

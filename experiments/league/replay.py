@@ -38,9 +38,10 @@ class ReplayLog:
     def __init__(self, fun: Callable[[np.ndarray], np.ndarray], path: Path, rtol: float) -> None:
         self.fun = fun
         self.path = Path(path)
-        self._log = [entry for _, entry in read_jsonl(self.path)]
-        if self._log and not self._reproduces(rtol):
-            self._log = []
+        #: the batches so far, in order: {"x": points, "f": values, "s": the run's seconds}
+        self.entries: list[dict] = [entry for _, entry in read_jsonl(self.path)]
+        if self.entries and not self._reproduces(rtol):
+            self.entries = []
         self._rewrite()  # drops a torn last line, or a log that no longer holds
         self._next = 0
         self.replayed = 0  #: evaluations answered from the log
@@ -48,7 +49,7 @@ class ReplayLog:
         self._since = time.perf_counter()
 
     def _reproduces(self, rtol: float) -> bool:
-        first = self._log[0]
+        first = self.entries[0]
         x = np.asarray(first["x"], dtype=float)[:1]
         now = float(np.asarray(self.fun(x), dtype=float)[0])
         then = float(first["f"][0])
@@ -56,7 +57,7 @@ class ReplayLog:
 
     def _rewrite(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.path.write_text("".join(json.dumps(e) + "\n" for e in self._log))
+        self.path.write_text("".join(json.dumps(e) + "\n" for e in self.entries))
 
     def seconds(self) -> float:
         """The run's seconds of evaluation so far, those before a stop included."""
@@ -64,20 +65,20 @@ class ReplayLog:
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        if self._next < len(self._log):
-            entry = self._log[self._next]
+        if self._next < len(self.entries):
+            entry = self.entries[self._next]
             logged = np.asarray(entry["x"], dtype=float)
             if logged.shape == x.shape and np.array_equal(logged, x):
                 self._next += 1
                 self.replayed += x.shape[0]
                 self._before, self._since = float(entry["s"]), time.perf_counter()
                 return np.asarray(entry["f"], dtype=float)
-            self._log = self._log[: self._next]  # another run from here: its rest is not ours
+            self.entries = self.entries[: self._next]  # another run from here: its rest is not ours
             self._rewrite()
         f = np.asarray(self.fun(x), dtype=float)
         entry = {"x": x.tolist(), "f": f.reshape(-1).tolist(), "s": self.seconds()}
-        self._log.append(entry)
-        self._next = len(self._log)
+        self.entries.append(entry)
+        self._next = len(self.entries)
         with self.path.open("a") as fh:  # a killed process keeps what it flushed
             fh.write(json.dumps(entry) + "\n")
         return f

@@ -67,6 +67,8 @@ from controllers.paper import PAPER_INITIAL, PAPER_OPTIMUM, TABLE1
 from envs.impedance2r_env import ACTION_MODES
 from envs.tasks import task_objective
 from experiments.io import write_atomic, write_json
+from experiments.league.jobs import reproduction_rtol
+from experiments.league.replay import ReplayLog
 from experiments.paper.tuning import tune_gains
 from experiments.rl import train as train_rl
 from experiments.rl.evaluation import EpisodeScores, constant_policy, run_episodes, summary
@@ -158,58 +160,36 @@ def trace_file(task: str, episodes: int, walls: int, out: Path, seed: int = 0) -
     return path.with_name(f"trace-{path.name}")
 
 
-#: Seconds between the checkpoints of a Bees run (``bees_trace``), so a stopped one resumes.
-CHECKPOINT_S = 60.0
-
-
 def bees_trace(task: str, episodes: int, out: Path, seed: int = 0, walls: int = 5) -> dict:
     """One Bees run of ``episodes`` with every improvement of its best, in evaluation order.
 
     Returns (and keeps in ``out``) its schedule, ``improvements`` ([evaluation, f, x] for each
     new best) and ``clock`` ([evaluations so far, seconds] after each batch): what
-    ``bees_prefix`` needs to give the run of any smaller budget with the same schedule. Every
-    ``CHECKPOINT_S`` the colony's state and the trace so far go to ``<file>.partial.json``; a
-    stopped run resumes from it and ends as the uninterrupted run would (``bees.minimize``'s
-    ``state``), its clock counting the seconds before the stop.
+    ``bees_prefix`` needs to give the run of any smaller budget with the same schedule. The run
+    logs its batches as it goes (``<file>.partial.jsonl``, the league's ``ReplayLog``), so a
+    stopped one resumes to the same trace, its clock counting the seconds before the stop.
     """
     cache = trace_file(task, episodes, walls, out, seed)
     if cache.exists():
         return json.loads(cache.read_text())
-    partial = cache.with_name(f"{cache.stem}.partial.json")
-    saved = json.loads(partial.read_text()) if partial.exists() else {}
     spec = envs.get_task(task)
     w = bees_walls(task, walls)
     evals = bees_evals(task, episodes, walls)
-    fun = _bees_objective(spec, w)
-    improvements: list[list[Any]] = saved.get("improvements", [])
-    clock: list[list[float]] = saved.get("clock", [])
-    best = improvements[-1][1] if improvements else np.inf
-    before, t0 = saved.get("seconds", 0.0), time.perf_counter()
-    last = [t0]
-
-    def seconds() -> float:
-        return before + time.perf_counter() - t0
-
-    def traced(x: np.ndarray) -> np.ndarray:
-        nonlocal best
-        f = fun(x)
-        n = int(clock[-1][0]) if clock else 0
-        for j, value in enumerate(f):
+    log = ReplayLog(
+        _bees_objective(spec, w), cache.with_name(f"{cache.stem}.partial.jsonl"),
+        reproduction_rtol(spec),
+    )  # fmt: skip
+    res = tune_gains(spec, evals, seed=seed, objective=log)
+    improvements: list[list[Any]] = []
+    clock: list[list[float]] = []
+    best, n = np.inf, 0
+    for batch in log.entries:
+        for x, value in zip(batch["x"], batch["f"], strict=True):
+            n += 1
             if value < best:  # as the colony keeps its best: strictly lower, first found
-                best = float(value)
-                improvements.append([n + j + 1, best, np.asarray(x[j], float).tolist()])
-        clock.append([n + len(f), seconds()])
-        return f
-
-    def checkpoint(result: bees.BeesResult) -> None:
-        if time.perf_counter() - last[0] >= CHECKPOINT_S:
-            out.mkdir(parents=True, exist_ok=True)
-            write_json(partial, {"state": result.state_dict(), "improvements": improvements,
-                                 "clock": clock, "seconds": seconds()})  # fmt: skip
-            last[0] = time.perf_counter()
-
-    res = tune_gains(spec, evals, seed=seed, objective=traced, callback=checkpoint,
-                     state=saved.get("state"))  # fmt: skip
+                best = value
+                improvements.append([n, value, x])
+        clock.append([n, batch["s"]])
     if not improvements or improvements[-1][1:] != [float(res.fun), res.x.tolist()]:
         raise RuntimeError(f"the trace of {cache.name} lost the colony's best ({res.fun})")
     found = {
@@ -219,13 +199,13 @@ def bees_trace(task: str, episodes: int, out: Path, seed: int = 0, walls: int = 
         "train_walls": w if w > 1 else 0,
         "schedule": list(bees_schedule(task, evals)),
         "nfev": int(res.nfev),
-        "wall_s": seconds(),
+        "wall_s": log.seconds(),
         "improvements": improvements,
         "clock": clock,
     }
     out.mkdir(parents=True, exist_ok=True)
     write_json(cache, found)
-    partial.unlink(missing_ok=True)
+    log.path.unlink()
     return found
 
 
@@ -257,7 +237,7 @@ def bees_optimum(
 
     A fixed task: one rollout per evaluation, ``task_objective``. A randomized task: the mean
     f_obj over its first ``walls`` train walls, so ``episodes // walls`` evaluations. The run is
-    a traced one (``bees_trace``, checkpointed), of ``episodes`` or, with ``trace``, of that
+    a traced one (``bees_trace``, resumable), of ``episodes`` or, with ``trace``, of that
     longer budget with the same schedule (``bees_schedule``), whose prefix is the run itself.
     The result is kept in ``out`` and read back by later calls with the same arguments.
 
