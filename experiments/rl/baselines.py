@@ -340,7 +340,7 @@ def run_jobs(jobs: Sequence[Job], n_parallel: int) -> None:
         for job in running:
             try:
                 job.proc.wait(timeout=120)
-            except subprocess.TimeoutExpired:  # a Bees run (no checkpoint) that ignores SIGINT
+            except subprocess.TimeoutExpired:  # a job that ignores SIGINT
                 job.proc.kill()
                 job.proc.wait()
 
@@ -1024,7 +1024,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.bees_only:
         # Stop on the SIGINT that run_jobs sends (a shell's background job inherits it ignored);
-        # the run resumes from its last checkpoint.
+        # the run resumes from its log of batches.
         signal.signal(signal.SIGINT, signal.default_int_handler)
         seeds = bees_seeds(args) if args.bees_seed is None else [args.bees_seed]
         for task in args.tasks:
