@@ -65,6 +65,10 @@ class EnvironmentClosedError(Impedance2RError, gym.error.ClosedEnvironmentError)
         )
 
 
+# what a copy or an unpickled env takes over beside the core's state (__getstate__)
+_COPIED = ("_np_random", "_np_random_seed", "_episode_seed", "_trail", "_closed")
+
+
 class Impedance2REnv(MujocoEnv, utils.EzPickle):
     r"""A 2R planar arm that pushes 50 N on a wall inclined at 65 deg while sliding along it.
 
@@ -391,22 +395,35 @@ class Impedance2REnv(MujocoEnv, utils.EzPickle):
         Copied: the core's simulation and episode (time, qpos, qvel, warm start, the law's
         plugin_state row with its state and seed, the record), the generator, the scenario and
         the render trail. Not copied: the renderer's OpenGL contexts (the copy makes its own on
-        its first frame). EzPickle's pickling still rebuilds a fresh env from the constructor's
-        arguments.
+        its first frame).
         """
-        args, kwargs = self._ezpickle_args, self._ezpickle_kwargs
-        new = type(self)(*copy.deepcopy(args, memo), **copy.deepcopy(kwargs, memo))
+        new = type(self).__new__(type(self))
         memo[id(self)] = new
-        if self.scenario is not new.scenario:
-            new._load_scenario(copy.deepcopy(self.scenario, memo))
-        new._core.set_state(copy.deepcopy(self._core.get_state(), memo))
-        new._sync_data()
-        for key in ("_np_random", "_np_random_seed", "_episode_seed", "_trail", "_closed"):
-            if key in self.__dict__:
-                new.__dict__[key] = copy.deepcopy(self.__dict__[key], memo)
-        new.spec = copy.deepcopy(getattr(self, "spec", None), memo)
-        new.mujoco_renderer = None  # made on the copy's first frame (it has no context yet)
+        new.__setstate__(copy.deepcopy(self.__getstate__(), memo))
         return new
+
+    def __getstate__(self) -> dict[str, Any]:
+        """What pickle keeps: the constructor's arguments (EzPickle's) and the state that
+        ``__deepcopy__`` copies, so an unpickled env continues where this one stood (EzPickle
+        alone rebuilds a fresh env, which the wrappers of ``gym.make`` would step unreset)."""
+        state = {"_ezpickle_args": self._ezpickle_args, "_ezpickle_kwargs": self._ezpickle_kwargs}
+        state["scenario"] = self.scenario
+        state["core"] = self._core.get_state()
+        state["attrs"] = {k: self.__dict__[k] for k in _COPIED if k in self.__dict__}
+        state["spec"] = getattr(self, "spec", None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        type(self).__init__(self, *state["_ezpickle_args"], **state["_ezpickle_kwargs"])
+        if "core" not in state:  # EzPickle's state: a fresh env, as before
+            return
+        if state["scenario"] != self.scenario:
+            self._load_scenario(state["scenario"])
+        self._core.set_state(state["core"])
+        self._sync_data()
+        self.__dict__.update(state["attrs"])
+        self.spec = state["spec"]
+        self.mujoco_renderer = None  # made on the first frame (a context does not travel)
 
     def overlay_state(self) -> dict[str, Any]:
         """What the overlays draw (``envs.rendering.overlay_state`` of this env's state)."""

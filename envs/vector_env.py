@@ -328,19 +328,26 @@ class Impedance2RVectorEnv(VectorEnv):
         """An independent vector env in exactly this state (``set_state(get_state())`` on a
         new one built with the same arguments, plus the render trails), so both continue
         identically."""
-        new = Impedance2RVectorEnv(
-            self.num_envs,
-            max_episode_steps=self.max_episode_steps,
-            threads=self.threads,
-            render_envs=self.render_envs,
-            **copy.deepcopy(self._env_kwargs, memo),
-        )
+        new = type(self).__new__(type(self))
         memo[id(self)] = new
-        new.set_state(copy.deepcopy(self.get_state(), memo))
-        new._trails = copy.deepcopy(self._trails, memo)
-        new.spec = copy.deepcopy(getattr(self, "spec", None), memo)
-        new.closed = self.closed
+        new.__setstate__(copy.deepcopy(self.__getstate__(), memo))
         return new
+
+    def __getstate__(self) -> dict[str, Any]:
+        """What pickle keeps: the constructor's arguments and ``get_state()``, so an unpickled
+        vector env continues as a deep copy does (MuJoCo's batch itself does not pickle)."""
+        arguments = {"num_envs": self.num_envs, "max_episode_steps": self.max_episode_steps,
+                     "threads": self.threads, "render_envs": self.render_envs}  # fmt: skip
+        return {"arguments": arguments, "env_kwargs": self._env_kwargs, "state": self.get_state(),
+                "trails": self._trails, "spec": getattr(self, "spec", None),
+                "closed": self.closed}  # fmt: skip
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        type(self).__init__(self, **state["arguments"], **state["env_kwargs"])
+        self.set_state(state["state"])
+        self._trails = state["trails"]
+        self.spec = state["spec"]
+        self.closed = state["closed"]
 
     def get_state(self) -> dict[str, Any]:
         """Everything the envs' next steps depend on, as plain arrays (picklable).

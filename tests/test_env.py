@@ -134,7 +134,7 @@ def test_human_mode_without_a_display_raises_a_clear_error_and_the_process_lives
     assert out.stdout.rstrip().endswith("alive")
 
 
-def test_pickles_through_ezpickle():
+def test_pickles_its_arguments_and_state():
     env = Impedance2REnv(action_mode="offset", max_offset=0.02, frame_skip=5)
     clone = pickle.loads(pickle.dumps(env))
     assert clone.action_mode == "offset" and clone.max_offset == 0.02 and clone.frame_skip == 5

@@ -11,6 +11,7 @@ import copy
 import dataclasses
 import functools
 import os
+import pickle
 import threading
 
 import gymnasium as gym
@@ -194,7 +195,7 @@ def test_env_noise_follows_the_full_seed():
     vec.close()
 
 
-# -- 4. deepcopy mid-episode --------------------------------------------------------------------
+# -- 4. deepcopy and pickle mid-episode ----------------------------------------------------------
 def _finish(env, action):
     total, steps = 0.0, 0
     while True:
@@ -205,13 +206,19 @@ def _finish(env, action):
             return total, steps, info
 
 
-def test_deepcopy_mid_episode_continues_identically():
+# pickle keeps the state too: an unpickled env of gym.make continues (its wrappers' step count
+# travels with it, so a fresh env under them would be stepped unreset and truncated early)
+COPIES = {"deepcopy": copy.deepcopy, "pickle": lambda env: pickle.loads(pickle.dumps(env))}
+
+
+@pytest.mark.parametrize("how", COPIES)
+def test_a_copy_mid_episode_continues_identically(how):
     env = gym.make(ENV_ID, task="realistic")
     env.reset(seed=4)
     action = np.array([0.3, -0.2, -1.0], np.float32)
     for _ in range(450):
         env.step(action)
-    twin = copy.deepcopy(env)
+    twin = COPIES[how](env)
     assert twin.unwrapped.data.time == env.unwrapped.data.time
     a, b = _finish(env, action), _finish(twin, action)
     assert a[0] == b[0] and a[1] == b[1] == 750
@@ -220,13 +227,14 @@ def test_deepcopy_mid_episode_continues_identically():
     twin.close()
 
 
-def test_deepcopy_of_the_vector_env_continues_identically():
+@pytest.mark.parametrize("how", COPIES)
+def test_a_copy_of_the_vector_env_continues_identically(how):
     vec = Impedance2RVectorEnv(2, task="realistic", scenario=SHORT, max_episode_steps=60)
     vec.reset(seed=1)
     actions = np.full((2, 3), 0.1)
     for _ in range(30):
         vec.step(actions)
-    twin = copy.deepcopy(vec)
+    twin = COPIES[how](vec)
     for _ in range(40):
         a, b = vec.step(actions), twin.step(actions)
         for x, y in zip(a[:4], b[:4], strict=True):
