@@ -410,7 +410,8 @@ class BeesAlgorithm:
             raise BeesValueError(f"f must have shape ({k},) to match x, got {f.shape}")
         f = np.where(np.isfinite(f), f, _INF)
         i = int(f.argmin())
-        if f[i] < self._best_f:
+        # no finite value yet: the first point told stands as best, so x is never NaN
+        if f[i] < self._best_f or self._nfev == 0:
             self._best_f = float(f[i])
             self._best_x = x[i].copy()
         self._nfev += k

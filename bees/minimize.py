@@ -217,4 +217,8 @@ def minimize(
         Status.CALLBACK: "stopped by the callback",
     }
     success = status is Status.TARGET or target is None
-    return BeesResult.from_algorithm(alg, success=success, message=messages[status], status=status)
+    message = messages[status]
+    if alg.nfev and not np.isfinite(alg.best_f):
+        success = False
+        message += "; no evaluation returned a finite value (x is the first point evaluated)"
+    return BeesResult.from_algorithm(alg, success=success, message=message, status=status)

@@ -38,11 +38,13 @@ class BeesResult:
     """Outcome (or callback snapshot) of a Bees Algorithm run.
 
     Attributes:
-        x: Best point found, shape ``(d,)``.
+        x: Best point found, shape ``(d,)``; the first point evaluated if ``fun`` never
+            returned a finite value.
         fun: Its value (``inf`` if ``fun`` never returned a finite value).
         nfev: Number of objective evaluations (calls, or rows when vectorized).
         nit: Number of foraging cycles after the initial population.
-        success: False only if a ``target`` was given and not reached.
+        success: False if a ``target`` was given and not reached, or if ``fun`` never
+            returned a finite value.
         message: Why the run stopped, in words.
         history: ``(nit + 1, 2)`` array of ``[nfev, best_f]`` after the initial population
             and after every cycle; ``best_f`` never increases.

@@ -148,11 +148,14 @@ def test_non_finite_values_rank_worst_and_never_become_best() -> None:
 
 def test_all_non_finite_keeps_running() -> None:
     opt = BeesAlgorithm([(-1.0, 1.0)] * 2, seed=0)
+    assert np.all(np.isnan(opt.best_x))  # nothing evaluated yet
+    first = None
     for _ in range(3):
         x = opt.ask()
+        first = x[0].copy() if first is None else first
         opt.tell(x, np.full(x.shape[0], np.nan))
     assert opt.best_f == np.inf
-    assert np.all(np.isnan(opt.best_x))
+    np.testing.assert_array_equal(opt.best_x, first)  # a point evaluated, never NaN
 
 
 def test_abandonment_never_loses_the_best() -> None:

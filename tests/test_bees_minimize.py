@@ -134,6 +134,24 @@ def test_target_not_reached_is_not_success() -> None:
     assert not res.success and res.status is Status.MAX_EVALS
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_run_with_no_finite_value_returns_a_real_point_and_says_so(bad: float) -> None:
+    """x was NaN (a point never evaluated) and success True when every value was bad."""
+    seen = []
+
+    def fun(x: np.ndarray) -> float:
+        seen.append(np.array(x))
+        return bad
+
+    res = bees.minimize(fun, BOUNDS, max_evals=50, seed=0)
+    assert res.fun == np.inf and not res.success
+    np.testing.assert_array_equal(res.x, seen[0])
+    assert "no evaluation returned a finite value" in res.message
+    # a finite value later replaces it as usual
+    res = bees.minimize(lambda x: np.inf if x[0] < 0 else 1.0, BOUNDS, max_evals=200, seed=0)
+    assert res.fun == 1.0 and res.success and res.x[0] >= 0
+
+
 def test_callback_gets_snapshots_and_can_stop() -> None:
     snaps = []
 

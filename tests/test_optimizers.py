@@ -129,3 +129,17 @@ def test_counter_maps_non_finite_to_inf_and_cuts_a_batch() -> None:
     with pytest.raises(BudgetExhausted):
         counter(np.zeros((3, 1)))
     assert counter.nfev == 2 and counter.best_f == 2.0
+
+
+@pytest.mark.parametrize("name", AVAILABLE)
+def test_a_run_with_no_finite_value_returns_a_point_it_evaluated(name: str) -> None:
+    """best_x was NaN (no point) when every evaluation was non-finite."""
+    seen = []
+
+    def bad(x: np.ndarray) -> np.ndarray:
+        seen.extend(np.array(x))
+        return np.full(x.shape[0], np.nan)
+
+    out = run_optimizer(name, bad, BOUNDS, max_evals=40, seed=0, vectorized=True)
+    assert out.best_f == np.inf and out.evaluations == 40
+    np.testing.assert_array_equal(out.best_x, seen[0])

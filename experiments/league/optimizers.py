@@ -149,9 +149,9 @@ class Counter:
         # so batch and row-by-row optimizers are measured at the same resolution.
         for i in range(f.shape[0]):
             if f[i] < self.best_f or not self.history:
-                if f[i] < self.best_f:
-                    self.best_f = float(f[i])
-                    self.best_x = x[i].copy()
+                # the first point stands as best until a finite value: best_x is never NaN
+                self.best_f = min(self.best_f, float(f[i]))
+                self.best_x = x[i].copy()
                 self.history.append((self.nfev + i + 1, self.best_f))
         self.nfev += x.shape[0]
         if cut:
