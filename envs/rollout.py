@@ -168,15 +168,15 @@ def simulate(
     law = get_law(controller)
     if isinstance(gains, ImpedanceGains):
         gains = gains.as_array()
-    batch = law.check(gains, "gains")
-    if np.ndim(gains) != 1:  # a batch would be scored by its first row only
+    # one vector, checked before its values: a batch would be scored by its first row only
+    if np.ndim(gains) != 1 or np.shape(gains) != (law.dim,):
         raise InvalidParameterError(
             "gains",
             f"array of shape {np.shape(gains)}",
             f"one parameter vector of shape ({law.dim},) {law.param_names}; "
             f"for a batch (N, {law.dim}) use envs.evaluate",
         )
-    params = batch[0]
+    params = law.check(gains, "gains")[0]
     check_feedforward(feedforward)
     noise_seed = check_seed(seed, required=needs_seed(scenario), why=NOISE_SEED_WHY)
     if not isinstance(python_controller, bool | np.bool_):

@@ -113,6 +113,11 @@ def test_simulate_refuses_a_batch_and_points_to_evaluate():
         simulate([[25, 3, 0], [1, 1, 1]])
     with pytest.raises(InvalidParameterError, match=r"shape \(1, 3\)"):
         simulate(np.array([[25.0, 3.0, 0.0]]))
+    # too few values: the allowed shape is simulate's one vector, not evaluate's batch
+    with pytest.raises(
+        InvalidParameterError, match=r"shape \(2,\).*one parameter vector of shape \(3,\)"
+    ):
+        simulate((25, 3))
 
 
 # -- 3. seeds ----------------------------------------------------------------------------------
