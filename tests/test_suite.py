@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import experiments.league.runner as league
+from controllers.exceptions import InvalidParameterError
 from experiments.league import scorecard as sc
 from experiments.league.external import load_optimizer, run_external
 from experiments.league.jobs import task_objective
@@ -201,6 +202,9 @@ TOY = textwrap.dedent(
     def one_arg(fun):
         return fun
 
+    def lazy(fun, bounds, max_evals, seed):
+        return bounds[:, 0]  # returns a point it never evaluated
+
     NOT_CALLABLE = 3
     """
 )
@@ -224,6 +228,18 @@ def test_both_shapes_of_method_run_through_the_counter(toy):
         assert out.best_f == min(h[1] for h in out.history) == fun(out.best_x[None])[0]
     a = run_external(f"{toy}:RandomSearch", fun, box, max_evals=10, seed=0)
     assert a.best_f == run_external(f"{toy}:RandomSearch", fun, box, max_evals=10, seed=0).best_f
+
+
+def test_a_method_that_evaluates_nothing_is_named_not_a_traceback(toy, tmp_path, capsys):
+    """It crashed in the report (an IndexError on an empty history)."""
+    box = np.array([[-1.0, 1.0], [-2.0, 2.0]])
+    with pytest.raises(InvalidParameterError, match="made no evaluation"):
+        run_external(f"{toy}:lazy", lambda x: (x**2).sum(axis=1), box, max_evals=10, seed=0)
+    argv = ["--suite", "v1", "--optimizer", f"{toy}:lazy", "--tasks", "paper", "--seeds", "1",
+            "--evals", "5", "--no-ray", "--workers", "1", "--out", str(tmp_path / "o")]  # fmt: skip
+    assert league.main(argv) == 1
+    err = capsys.readouterr().err
+    assert "toyopt:lazy" in err and "made no evaluation" in err and "Traceback" not in err
 
 
 @pytest.mark.parametrize(

@@ -84,8 +84,8 @@ def run_external(
     """Runs the method ``MODULE:NAME`` on a vectorized ``fun`` within ``max_evals``.
 
     Raises:
-        InvalidParameterError: the method's shape (see ``load_optimizer``), or an ``ask``
-            that returns points of the wrong dimension.
+        InvalidParameterError: the method's shape (see ``load_optimizer``), an ``ask``
+            that returns points of the wrong dimension, or a method that evaluated nothing.
     """
     method = load_optimizer(spec)
     box = np.asarray(bounds, dtype=float)
@@ -104,4 +104,8 @@ def run_external(
             method(counter, box.copy(), int(max_evals), int(seed))
     except BudgetExhausted:
         pass
+    if counter.nfev == 0:  # nothing to score: its result is the best point it evaluated
+        raise InvalidParameterError(
+            "optimizer", spec, "a method that evaluates fun at least once (it made no evaluation)"
+        )
     return counter.outcome()

@@ -117,6 +117,9 @@ def suite_main(args: argparse.Namespace, parser: argparse.ArgumentParser, argv: 
         discard_output_dir(args.out, created)
         print(f"league: {err}", file=sys.stderr)
         return 1
+    except InvalidParameterError as err:  # a method scored here that breaks its contract
+        print(f"league: {err}; the finished runs are kept in {args.out}", file=sys.stderr)
+        return 1
     if args.no_report:
         return 0
     try:
