@@ -14,6 +14,7 @@ import pytest
 
 import experiments.league.runner as league
 from controllers.exceptions import InvalidParameterError
+from envs import get_task
 from experiments.league import scorecard as sc
 from experiments.league.external import load_optimizer, run_external
 from experiments.league.jobs import task_objective
@@ -205,6 +206,16 @@ TOY = textwrap.dedent(
     def lazy(fun, bounds, max_evals, seed):
         return bounds[:, 0]  # returns a point it never evaluated
 
+    class Negative:
+        def __init__(self, bounds, seed):
+            self.d = len(bounds)
+
+        def ask(self):
+            return -np.ones((2, self.d))  # gains below 0: no task can score them
+
+        def tell(self, x, f):
+            pass
+
     NOT_CALLABLE = 3
     """
 )
@@ -240,6 +251,12 @@ def test_a_method_that_evaluates_nothing_is_named_not_a_traceback(toy, tmp_path,
     assert league.main(argv) == 1
     err = capsys.readouterr().err
     assert "toyopt:lazy" in err and "made no evaluation" in err and "Traceback" not in err
+
+
+def test_a_point_the_task_cannot_score_names_the_method_and_the_field(toy):
+    with pytest.raises(InvalidParameterError, match=r"toyopt:Negative.*gains\[0\]\.k=-1"):
+        run_external(f"{toy}:Negative", task_objective(get_task("paper"), threads=1),
+                     get_task("paper").bounds, max_evals=4, seed=0)  # fmt: skip
 
 
 @pytest.mark.parametrize(

@@ -90,6 +90,15 @@ def run_external(
     method = load_optimizer(spec)
     box = np.asarray(bounds, dtype=float)
     counter = Counter(fun, box.shape[0], int(max_evals), vectorized=True)
+
+    def counted(x: Any) -> np.ndarray:
+        try:
+            return counter(x)
+        except InvalidParameterError as err:  # a point the task cannot score: the method's
+            raise InvalidParameterError(
+                "optimizer", spec, f"a method whose points the task can score ({err})"
+            ) from err
+
     try:
         if inspect.isclass(method):
             opt = method(box.copy(), int(seed))
@@ -99,9 +108,9 @@ def run_external(
                     raise InvalidParameterError(
                         "ask()", f"shape {x.shape}", f"(n, {box.shape[0]}) points"
                     )
-                opt.tell(x, counter(x))
+                opt.tell(x, counted(x))
         else:
-            method(counter, box.copy(), int(max_evals), int(seed))
+            method(counted, box.copy(), int(max_evals), int(seed))
     except BudgetExhausted:
         pass
     if counter.nfev == 0:  # nothing to score: its result is the best point it evaluated
