@@ -42,11 +42,11 @@ default:
 """
 
 
-def _args(tmp_path, algo="sac", steps=300, resume=False, mode="gains", **extra):
+def _args(tmp_path, algo="sac", steps=300, resume=False, mode="gains", task="paper", **extra):
     hp = tmp_path / f"{algo}.yml"
     hp.write_text(FAST_SAC if algo == "sac" else FAST_PPO)
     argv = [
-        "--task", "paper", "--action-mode", mode, "--algo", algo, "--timesteps", str(steps),
+        "--task", task, "--action-mode", mode, "--algo", algo, "--timesteps", str(steps),
         "--seed", "3", "--out", str(tmp_path / "run"), "--eval-freq", "1000",
         "--eval-episodes", "1", "--hyperparams", str(hp), "--no-progress",
     ]  # fmt: skip
@@ -114,7 +114,9 @@ def test_resume_continues_the_timestep_count_and_keeps_the_configuration(tmp_pat
         ("--algo", "dqn", "--algo"),
         ("--timesteps", "0", "--timesteps"),
         ("--eval-episodes", "x", "--eval-episodes"),
-        ("--task", "nope", "known tasks: " + ", ".join(envs.TASKS)),
+        ("--task", "nope", "choose one of: " + ", ".join(envs.TASKS)),
+        ("--task", "paper@admittance", "a law with a box for 'paper' tasks"),
+        ("--task", "wide@nolaw", "unknown controller 'nolaw'"),
     ],
 )
 def test_bad_flag_exits_2_and_names_it(tmp_path, capsys, flag, value, says):
@@ -130,6 +132,18 @@ def test_bad_flag_exits_2_and_names_it(tmp_path, capsys, flag, value, says):
         train_rl.main([x for kv in argv.items() for x in kv])
     assert exc.value.code == 2
     assert says in capsys.readouterr().err
+
+
+def test_a_task_with_another_law_trains_on_that_law_s_gains(tmp_path):
+    """``--task TASK@LAW``, as the env takes it (it was refused as an unknown task)."""
+    args = _args(tmp_path, algo="sac", steps=200, task="wide@force_impedance")
+    run = train_rl.Run(args)
+    run.setup()
+    law = envs.get_task("wide@force_impedance").law
+    assert run.venv.action_space.shape == (law.dim,) and law.name == "force_impedance"
+    final = run.train()
+    assert final["task"] == "wide@force_impedance" and final["timesteps"] == 200
+    assert np.all(np.isfinite(final["returns"]))
 
 
 def test_hyperparams_merge_default_mode_and_task_entries(tmp_path):

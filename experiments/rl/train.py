@@ -258,10 +258,12 @@ def _int_at_least(minimum: int) -> Callable[[str], int]:
 
 
 def _task_name(text: str) -> str:
-    if text not in envs.TASKS:
-        raise argparse.ArgumentTypeError(
-            f"unknown task {text!r}; known tasks: {', '.join(envs.TASKS)}"
-        )
+    """A task as the env takes it: a name of ``envs.TASKS``, or ``TASK@LAW`` for another law."""
+    try:
+        envs.get_task(text)
+    except (KeyError, ValueError) as err:  # UnknownNameError, InvalidParameterError
+        message = err.args[0] if isinstance(err, KeyError) and err.args else str(err)
+        raise argparse.ArgumentTypeError(f"{message} (TASK or TASK@LAW)") from err
     return text
 
 
@@ -272,7 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--task", type=_task_name, required=True, help="one of envs.TASKS")
+    p.add_argument("--task", type=_task_name, required=True, help="one of envs.TASKS, or TASK@LAW")
     p.add_argument("--action-mode", choices=ACTION_MODES, required=True)
     p.add_argument("--algo", choices=ALGOS, required=True)
     p.add_argument("--timesteps", type=_int_at_least(1), required=True, help="env steps in all")
