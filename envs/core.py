@@ -164,6 +164,14 @@ class EnvConfig:
             (None, *RENDER_MODES),
         )
         fixed = kwargs["fixed_gains"]
+        if fixed is not None and kwargs["action_mode"] != "offset":
+            # the other modes have no fixed gains: the action sets them, or there is no law
+            raise InvalidParameterError(
+                "fixed_gains",
+                fixed,
+                f"None with action_mode={kwargs['action_mode']!r} (fixed gains are the "
+                "offset mode's; 'gains' takes them from the action, 'torque' has no law)",
+            )
         if fixed is None:  # the paper's optimum for its law, the law's x0 otherwise
             fixed = PAPER_OPTIMUM if law.full_name == "impedance" else law.x0
         if isinstance(fixed, ImpedanceGains):

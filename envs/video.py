@@ -141,7 +141,7 @@ def record_episode(
         action_mode=action_mode,
         frame_skip=1,
         feedforward=feedforward,
-        fixed_gains=gains,
+        fixed_gains=gains if action_mode == "offset" else None,  # the other modes have none
         render_mode="rgb_array",
         width=width,
         height=height,

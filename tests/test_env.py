@@ -375,6 +375,17 @@ def test_bad_arguments_raise(kwargs, error):
         Impedance2REnv(**kwargs)
 
 
+@pytest.mark.parametrize("mode", ["gains", "torque"])
+def test_fixed_gains_outside_offset_mode_are_refused_not_ignored(mode):
+    """They were silently unused: the gains mode takes its gains from the action."""
+    with pytest.raises(InvalidParameterError, match=r"fixed_gains.*offset mode"):
+        Impedance2REnv(action_mode=mode, fixed_gains=(20.0, 2.0, 0.5))
+    with pytest.raises(InvalidParameterError, match="fixed_gains"):
+        gym.make_vec(ENV_ID, 2, vectorization_mode="vector_entry_point", action_mode=mode,
+                     fixed_gains=(20.0, 2.0, 0.5))  # fmt: skip
+    Impedance2REnv(action_mode="offset", fixed_gains=(20.0, 2.0, 0.5)).close()
+
+
 def test_reset_options_and_scenario_dict():
     env = Impedance2REnv(scenario={"force": 30.0})
     assert env.scenario.force == 30.0
