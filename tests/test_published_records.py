@@ -36,22 +36,42 @@ def _words(text: str) -> str:
 
 
 def _flatness_by_hand(timesteps: list, curves: list) -> dict:
-    """docs/rl.md's flatness rule, written again without numpy (an independent implementation
-    of baselines.flatness): the last 20 % of the budget lowers the mean f_obj over seeds by less
-    than the sample std over seeds of the final f_obj. Unfinished evaluations (None, inf) are
-    left out of the means."""
+    """docs/rl.md's flatness test, written again without numpy (an independent implementation
+    of baselines.flatness): over the evaluations of the last 20 % of the budget, each seed's
+    least-squares slope of f_obj per episode (its non-finite points left out, three needed);
+    flat when the 95 % t-interval of the mean slope over seeds contains 0 (one seed: its own
+    slope's interval, n - 2 degrees of freedom)."""
+    from scipy.stats import t as student
 
-    def finite(values):
-        return [float(v) for v in values if v is not None and math.isfinite(float(v))]
-
-    start = (1 - 0.2) * timesteps[-1]
-    k = min(range(len(timesteps)), key=lambda j: (abs(timesteps[j] - start), j))
-    at_k, last = finite(c[k] for c in curves), finite(c[-1] for c in curves)
-    if not at_k or not last:
-        return {"from_step": timesteps[k], "gain": None, "spread": None, "flat": None}
-    gain = statistics.fmean(at_k) - statistics.fmean(last)
-    spread = statistics.stdev(last) if len(last) > 1 else float("nan")
-    return {"from_step": timesteps[k], "gain": gain, "spread": spread, "flat": gain < spread}
+    final = timesteps[-1]
+    tail = [j for j, s in enumerate(timesteps) if s >= 0.8 * final]
+    slopes, errors, points = [], [], []
+    for c in curves:
+        pts = [(timesteps[j] / 1200, float(c[j])) for j in tail
+               if c[j] is not None and math.isfinite(float(c[j]))]  # fmt: skip
+        if len(pts) < 3:
+            continue
+        mx = statistics.fmean(x for x, _ in pts)
+        my = statistics.fmean(y for _, y in pts)
+        sxx = sum((x - mx) ** 2 for x, _ in pts)
+        slope = sum((x - mx) * (y - my) for x, y in pts) / sxx
+        ssr = sum((y - my - slope * (x - mx)) ** 2 for x, y in pts)
+        slopes.append(slope)
+        errors.append(math.sqrt(ssr / (len(pts) - 2) / sxx))
+        points.append(len(pts))
+    start = timesteps[tail[0]]
+    if not slopes:
+        return {"from_step": start, "slope": None, "ci": None, "slopes": [], "gain": None,
+                "flat": None}  # fmt: skip
+    mean = statistics.fmean(slopes)
+    if len(slopes) > 1:
+        half = float(student.ppf(0.975, len(slopes) - 1)) * statistics.stdev(slopes)
+        half /= math.sqrt(len(slopes))
+    else:
+        half = float(student.ppf(0.975, points[0] - 2)) * errors[0]
+    return {"from_step": start, "slope": mean, "ci": [mean - half, mean + half],
+            "slopes": slopes, "gain": -mean * (final - start) / 1200,
+            "flat": bool(mean - half <= 0 <= mean + half)}  # fmt: skip
 
 
 def test_rl_library_section_states_no_unrecorded_measurement():
@@ -72,18 +92,22 @@ def test_rl_table_is_its_record():
 
 
 def test_rl_budgets_are_stated_in_episodes_and_equal_budget_bees_rows_exist():
-    """Every agent row states its budget; Bees ran at each row's budget and the paper's."""
+    """Every agent row states its budget; Bees ran at each row's budget and the paper's (an
+    `offset` row's budget: its agent's episodes + the 18 243 of its base Bees gains)."""
     r = json.loads((DOCS / "rl" / "results.json").read_text())
     rows = {k: v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items()}
     page = (DOCS / "rl.md").read_text()
+    paper = 18_243
+    budgets = {e + (paper if k.split("/")[1] == "offset" else 0) for k, e in rows.items()}
+    budgets |= {paper}  # every task has every row's budget
     for task, fixed in r["fixed"].items():
         bees = {e["episodes"] for n, e in fixed.items() if n.startswith("Bees")}
         walls = 5 if task == "randomized" else 1  # whole evaluations of 5 walls each
-        budgets = set(rows.values()) | {18_243}  # every task has every row's budget
-        assert bees == {(b // walls) * walls for b in budgets}, (task, bees)
-    for key, e in rows.items():
+        least = baselines.COLONY_CYCLE if walls > 1 else 1  # a randomized run: one cycle at least
+        assert bees == {max(b // walls, least) * walls for b in budgets}, (task, bees)
+    for key, v in r["runs"].items():
         task, mode, algo = key.split("/")
-        assert f"| {task} | {algo.upper()} | {mode} | {e} (" in page  # the budget column
+        assert f"| {task} | {algo.upper()} | {mode} | {v['episodes']} (" in page  # budget column
     # The results' caption states the record's seeds and held-out episodes per row ...
     seeds = {len(v["seeds"]) for v in r["runs"].values()}
     episodes = {v["n"] // len(v["seeds"]) for v in r["runs"].values()}
@@ -98,13 +122,13 @@ def test_rl_budgets_are_stated_in_episodes_and_equal_budget_bees_rows_exist():
     assert not re.search(r"\d", prose), prose
 
 
-def test_rl_rows_record_three_seeds_and_their_flatness_is_recomputed_from_the_curves():
+def test_rl_rows_record_five_seeds_and_their_flatness_is_recomputed_from_the_curves():
     r = json.loads((DOCS / "rl" / "results.json").read_text())
     modes = {k.split("/")[1] for k in r["runs"]}
     assert {"gains", "offset", "torque"} <= modes
     assert {k.split("/")[0] for k in r["runs"]} == {"paper", "realistic", "randomized"}
     for key, row in r["runs"].items():
-        assert len(row["seeds"]) >= 3, key
+        assert len(row["seeds"]) >= 5, key
         curve = row["curve"]
         f = np.array(curve["f_obj"], dtype=float)
         assert f.shape == (len(row["seeds"]), len(curve["timesteps"]))
@@ -113,10 +137,17 @@ def test_rl_rows_record_three_seeds_and_their_flatness_is_recomputed_from_the_cu
         for name, value in mine.items():
             if value is None or isinstance(value, bool):
                 assert theirs[name] is value, (key, name)
+            elif isinstance(value, list):
+                assert value == pytest.approx(theirs[name], rel=1e-9), (key, name)
             else:
                 assert value == pytest.approx(theirs[name], rel=1e-9, nan_ok=True), (key, name)
         if key.startswith("randomized/"):
             assert "ood_mean" in row  # scored beyond the training walls too
+    for task, fixed in r["fixed"].items():  # and 5 Bees seeds at every budget
+        for name, e in fixed.items():
+            if name.startswith("Bees"):
+                assert e["seeds"] == list(range(5)) and len(e["seed_means"]) == 5, (task, name)
+                assert len(e["gains_by_seed"]) == 5 and e["gains"] == e["gains_by_seed"][0]
     begin, end = baselines._markers("main-verdicts")
     page = (DOCS / "rl.md").read_text()
     printed = page.split(begin, 1)[1].split(end, 1)[0].strip()
@@ -410,20 +441,44 @@ def test_reading_study_page_is_its_records(tmp_path):
     assert text.replace(str(out), "docs/reading_study") == page
 
 
+def test_rl_residual_agents_end_above_their_base_bees_gains_as_the_page_says():
+    """ "Every `offset` row's mean f_obj is above that of the Bees gains it starts from ... on
+    every task; only PPO's on `paper` is not separated from its equal-budget Bees row"."""
+    r = json.loads((DOCS / "rl" / "results.json").read_text())
+    raw = (DOCS / "rl.md").read_text()
+    assert "only PPO's on `paper` is not separated from its equal-budget Bees row" in _words(raw)
+    verdicts = raw.split("## What these budgets show", 1)[1].split("\n## ", 1)[0]
+    offsets = [k for k in r["runs"] if k.split("/")[1] == "offset"]
+    assert {k.split("/")[0] for k in offsets} == set(r["fixed"])
+    for key in offsets:
+        task, _, algo = key.split("/")
+        base = min(
+            (e for n, e in r["fixed"][task].items() if n.startswith("Bees")),
+            key=lambda e: abs(e["episodes"] - 18_243),
+        )
+        assert -r["runs"][key]["mean"] > -base["mean"], key  # returns are -f_obj
+        section = verdicts.split(f"**`{task}`.**", 1)[1].split("\n- **", 1)[0]
+        (line,) = [x for x in section.splitlines() if f"{algo.upper()} `offset` (" in x]
+        assert ("is not separated" in line) == ((task, algo) == ("paper", "ppo")), line
+
+
 def test_rl_left_out_s_budget_and_throughput_shares_are_the_record_s():
-    """ "SAC's budget is a fifth of PPO's ... at about a quarter of PPO's env steps/s"."""
+    """ "SAC's budget is a fifth of PPO's ... the rows that were not flat trained on to twice it
+    ... at about a fifth of PPO's env steps/s"."""
     runs = json.loads((DOCS / "rl" / "results.json").read_text())["runs"]
     page = _words((DOCS / "rl.md").read_text())
-    assert "SAC's budget is a fifth of PPO's." in page
-    assert "at about a quarter of PPO's env steps/s" in page
+    assert "SAC's budget is a fifth of PPO's" in page
+    assert "the SAC rows that were not flat trained on to twice it" in page
+    assert "at about a fifth of PPO's env steps/s" in page
 
     def of(algo, key):
         return [v[key] for k, v in runs.items() if k.endswith("/" + algo)]
 
-    budget = max(of("sac", "timesteps")) / min(of("ppo", "timesteps"))
+    sac, ppo = of("sac", "timesteps"), of("ppo", "timesteps")
+    assert min(sac) / min(ppo) == pytest.approx(1 / 5, rel=0.1)
+    assert set(sac) == {min(sac), 2 * min(sac)}, sorted(set(sac))  # base, and twice it
     speed = statistics.fmean(of("sac", "steps_per_s")) / statistics.fmean(of("ppo", "steps_per_s"))
-    assert budget == pytest.approx(1 / 5, rel=0.1), budget
-    assert speed == pytest.approx(1 / 4, rel=0.15), speed
+    assert speed == pytest.approx(1 / 5, rel=0.15), speed
 
 
 def test_single_env_trees_section_is_its_record():

@@ -729,8 +729,6 @@ def _flat(r: dict[str, Any]) -> str:
     if fl["flat"] is None:
         return "n/a: no finite f_obj"
     mark = "yes" if fl["flat"] else "**no**"
-    if "spread" in fl:  # a record of the superseded test (gain against the seeds' spread)
-        return f"{mark}: {fl['gain']:.3g} vs {fl['spread']:.3g}"
     lo, hi = fl["ci"]
     return f"{mark}: {fl['slope']:.3g} [{lo:.3g}, {hi:.3g}]"
 
@@ -738,12 +736,7 @@ def _flat(r: dict[str, Any]) -> str:
 def table(results: dict[str, Any]) -> str:
     """The markdown table of docs/rl.md."""
     ood = any("ood_mean" in e for f in results["fixed"].values() for e in f.values())
-    legacy = any("spread" in r["flatness"] for r in results["runs"].values())
-    flat_head = (
-        "| flat (last 20 %: f_obj gain vs seed spread) "  # a record of the superseded test
-        if legacy
-        else "| flat (last 20 %: f_obj slope per episode, mean over seeds [95 % CI]) "
-    )
+    flat_head = "| flat (last 20 %: f_obj slope per episode, mean over seeds [95 % CI]) "
     lines = [
         "| task | controller | action mode | budget per seed [episodes] "
         "| return (−f_obj), mean ± std "
