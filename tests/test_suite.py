@@ -484,6 +484,8 @@ def test_the_published_reference_is_its_runs_and_its_f_star_still_comes_out():
     assert again["procedure"] == published["procedure"]
     done = list(published["tasks"])
     assert done, "no task has its f* yet"
+    for task in published["tasks"].values():  # evaluations used: up to the budget (DE's tol)
+        assert all(0 < r["evaluations"] <= r["evals"] for r in task["runs"]), task["runs"]
     f_star = load_reference(SUITE_V1, home / "reference.json", verify=done)
     assert set(f_star) == set(done)
 

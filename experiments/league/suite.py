@@ -373,7 +373,8 @@ def reference_record(
             "found_by": {k: best[k] for k in ("optimizer", "seed", "evals")},
             "commit": best.get("versions", {}).get("impedance2r_commit"),
             "runs": [
-                {k: r[k] for k in ("optimizer", "seed", "evals", "best_f", "wall_s")} for r in runs
+                {k: r[k] for k in ("optimizer", "seed", "evals", "evaluations", "best_f", "wall_s")}
+                for r in runs
             ],
         }
     return {
@@ -384,7 +385,8 @@ def reference_record(
             f"({', '.join(suite.reference_optimizers)}) x {len(suite.reference_seeds)} seeds "
             f"({', '.join(map(str, suite.reference_seeds))}, disjoint from the ranked "
             f"0..{suite.seeds - 1}) at {suite.reference_budget} evaluations each "
-            f"({suite.reference_factor}x the suite's budget)"
+            f"({suite.reference_factor}x the suite's budget; an optimizer that stops on its own "
+            "convergence test, DE, uses fewer: each run's `evaluations`)"
         ),
         "tasks": tasks,
         "pending": pending,
