@@ -97,7 +97,7 @@ def test_rl_budgets_are_stated_in_episodes_and_equal_budget_bees_rows_exist():
     r = json.loads((DOCS / "rl" / "results.json").read_text())
     rows = {k: v["timesteps"] // baselines.EPISODE_STEPS for k, v in r["runs"].items()}
     page = (DOCS / "rl.md").read_text()
-    paper = 18_243
+    paper = baselines.PAPER_EPISODES
     budgets = {e + (paper if k.split("/")[1] == "offset" else 0) for k, e in rows.items()}
     budgets |= {paper}  # every task has every row's budget
     for task, fixed in r["fixed"].items():
@@ -454,7 +454,7 @@ def test_rl_residual_agents_end_above_their_base_bees_gains_as_the_page_says():
         task, _, algo = key.split("/")
         base = min(
             (e for n, e in r["fixed"][task].items() if n.startswith("Bees")),
-            key=lambda e: abs(e["episodes"] - 18_243),
+            key=lambda e: abs(e["episodes"] - baselines.PAPER_EPISODES),
         )
         assert -r["runs"][key]["mean"] > -base["mean"], key  # returns are -f_obj
         section = verdicts.split(f"**`{task}`.**", 1)[1].split("\n- **", 1)[0]
