@@ -504,7 +504,7 @@ def _close(a: object, b: object, rel: float = 1e-9) -> bool:
 def test_the_published_scorecard_is_its_runs_and_the_page_its_record():
     """docs/suite_v1/scorecard.*: rebuilt from the published runs and f* (no rollout), with the
     record's own tasks, optimizers, budgets and quick-look sentences, it is the record; the page
-    is its rendering and says what it leaves out of the suite."""
+    is its rendering, and it covers the whole suite."""
     from pathlib import Path
 
     home = Path(__file__).resolve().parents[1] / "docs" / "suite_v1"
@@ -519,5 +519,6 @@ def test_the_published_scorecard_is_its_runs_and_the_page_its_record():
     assert _close(json.loads(json.dumps(sc.strict(again))), published)
     assert published["optimizers"] == list(SUITE_V1.optimizers)
     assert all(row["seeds"] == SUITE_V1.seeds for row in published["stats"]["all tasks"].values())
-    if published["tasks"] != list(SUITE_V1.task_names):  # a part of the suite says so first
-        assert published["quick_look"] and "A quick look, not the suite" in sc.render(published)
+    # The whole suite is published (the README says so): every task, no quick-look banner.
+    assert published["tasks"] == list(SUITE_V1.task_names)
+    assert not published["quick_look"] and "A quick look" not in sc.render(published)
