@@ -357,8 +357,8 @@ def test_a_kill_at_a_random_point_then_resume_equals_the_uninterrupted_run(
         latest = out / "checkpoint" / "LATEST"
         # Stopped before the end: neither the final record nor the last checkpoint was written.
         # (A kill between the last checkpoint and final.json leaves nothing to resume.)
-        last_step = int(latest.read_text().strip().split("-")[1]) if latest.exists() else 0
-        if not (out / "final.json").exists() and last_step < KILL_STEPS[algo]:
+        stopped_at = int(latest.read_text().strip().split("-")[1]) if latest.exists() else 0
+        if not (out / "final.json").exists() and stopped_at < KILL_STEPS[algo]:
             break
         delay /= 3
         for p in sorted(out.rglob("*"), reverse=True):
@@ -368,7 +368,6 @@ def test_a_kill_at_a_random_point_then_resume_equals_the_uninterrupted_run(
         assert "Traceback" not in err
         (said,) = [line for line in err.splitlines() if "resume with" in line]
         assert said.endswith(" --resume") and str(out) in said
-    stopped_at = last_step
     assert stopped_at < KILL_STEPS[algo], f"killed at {delay:.2f} s"
     assert train_rl.main([*argv, "--resume"]) == 0  # in this process: no second start-up
 
